@@ -59,3 +59,21 @@ def test_fused_heading_lies_on_the_short_arc(a, b, eta):
     db = abs((f - b + 180.0) % 360.0 - 180.0)
     if arc < 179.0:
         assert da + db == pytest.approx(arc, abs=1e-6)
+
+
+def test_banded_fit_and_handover():
+    rng = np.random.default_rng(0)
+    togo = np.concatenate([np.full(200, 10.0), np.full(200, 300.0)])
+    e = np.concatenate([rng.normal(30.0, 10.0, 200), rng.normal(3.0, 1.0, 200)])
+    m = fit_error_mle(e, togo_km=togo, edges_km=(25.0,), handover_km=5.0)
+    (edge0, mu0, s0, n0), (edge1, mu1, s1, n1) = m.bands
+    assert (edge0, n0, n1) == (25.0, 200, 200) and math.isinf(edge1)
+    assert mu0 == pytest.approx(30.0, abs=2.0) and mu1 == pytest.approx(3.0, abs=0.3)
+    assert m.at(10.0) == (mu0, s0) and m.at(300.0) == (mu1, s1) and m.at(math.nan) == (m.mu, m.sigma2)
+    # 15° off is an anomaly far out and normal close in
+    assert anomaly_weight(15.0, m, 300.0) < 1e-6 and anomaly_weight(15.0, m, 10.0) == 1.0
+    assert anomaly_weight(200.0, m, 4.0) == 1.0  # inside the hand-over radius θ' steers
+    with pytest.raises(InputError, match="ascend"):
+        ErrorModel(1.0, 1.0, 2, bands=((50.0, 1.0, 1.0, 2), (25.0, 1.0, 1.0, 2)))
+    with pytest.raises(InputError, match="handover"):
+        ErrorModel(1.0, 1.0, 2, handover_km=-1.0)

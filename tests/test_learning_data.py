@@ -142,3 +142,45 @@ def test_non_finite_training_values_are_refused(tmp_path, value):
     p.write_text(f"learning_rate = {value}\n")
     with pytest.raises(ConfigError, match="learning_rate"):
         load_training_config(p)
+
+
+def test_padded_windows_cover_the_first_steps_and_mask_the_end():
+    T = 20
+    m = 45
+    j = np.arange(m, dtype=float)
+    r = np.stack([j, -j], 1)
+    leg = LegRecords(x=np.stack([j, j], 1), y=j, t=j + 0.5, theta_calc=np.full(m, np.nan), x0=np.array([-1.0, -1.0]), r=r)
+    w = make_windows([leg], T, T, pad=True)
+    assert list(w.start) == [-20, 0, 20]  # prediction at readings 0, 20 and 40
+    np.testing.assert_array_equal(w.X[0], np.full((T, 2), -1.0))  # no record yet: x_0 repeated
+    assert np.isnan(w.Y[0]).all()
+    np.testing.assert_array_equal(w.target[0], j[:T] + 0.5)  # the first window's truth is records 0..T-1
+    np.testing.assert_array_equal(w.displacement[0], r[:T])
+    assert np.isfinite(w.target[2][:5]).all() and np.isnan(w.target[2][5:]).all()  # past the leg's end: masked
+    assert np.isnan(w.displacement[2][5:]).all()
+    assert list(window_starts(45, 20, 20, pad=True)) == [-20, 0, 20]
+
+
+def test_feature_builder_signature_elements():
+    from geomagnav.field.elements import FieldElements
+    from geomagnav.sim.observation import Destination, Observation
+
+    def fe(f, i):
+        return FieldElements(1.0, 1.0, 1.0, f, 1.0, i, -3.0)
+
+    dest = Destination(fe(45000.0, 27.0), fe(46000.0, 31.0), 0.02, ("F", "I"), "rms")
+    first = Observation(0, 0.0, fe(46000.0, 31.0), 0.0, 0.0, math.nan, 0.0)
+    fb = FeatureBuilder(("sig", "leg", "origin"), dest, first, signature=("F", "I"))
+    np.testing.assert_allclose(fb(Observation(1, 0.1, fe(45900.0, 30.5), 0.0, 5000.0, 90.0, 5000.0)),
+                               [45900.0, 30.5, 1000.0, 4.0, 46000.0, 31.0])
+    with pytest.raises(ValueError, match="2 elements"):
+        FeatureBuilder(("sig",), dest, first, signature=("F",))
+
+
+def test_survey_records_carry_the_remaining_displacement():
+    legs = tiny_legs()
+    for rec in legs:
+        assert rec.r.shape == (len(rec), 2) and rec.x0.shape == (rec.x.shape[1],)
+        # the remaining displacement's direction is the true bearing of the record
+        brg = np.degrees(np.arctan2(rec.r[:, 1], rec.r[:, 0])) % 360.0
+        assert np.abs(wrap180(brg - rec.t)).max() < 1e-6

@@ -1,6 +1,7 @@
 """Unit tests of the TA-LSTM network (eq 11-32)."""
 
 import pytest
+import numpy as np
 import torch
 
 from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit, mse_loss, unit_to_headings, wrapped_error_deg
@@ -90,3 +91,13 @@ def test_unit_embedding_round_trip_and_wrap():
     far = mse_loss(headings_to_unit(torch.tensor([[180.0]])), torch.tensor([[1.0]]))
     assert float(near) < 0.01 < float(far)
     assert float(wrapped_error_deg(torch.tensor(359.0), torch.tensor(1.0))) == pytest.approx(-2.0)
+
+
+def test_masked_loss_ignores_missing_targets_and_nan_heading_is_zero():
+    from geomagnav.learning.ta_lstm import masked_mse
+
+    pred = torch.ones(1, 3, 2)
+    target = torch.tensor([[[1.0, 1.0], [0.0, 1.0], [float("nan"), float("nan")]]])
+    mask = torch.tensor([[True, True, False]])
+    assert float(masked_mse(pred, target, mask)) == pytest.approx(0.25)  # (0 + 0 + 1 + 0) / 4
+    np.testing.assert_array_equal(headings_to_unit(torch.tensor([float("nan")])).numpy(), [[0.0, 0.0]])

@@ -49,7 +49,7 @@ def test_train_command_writes_model_and_rejects_bad_config(tmp_path):
     summary = json.loads(res.stdout.strip().splitlines()[-1])
     assert summary["models"]["model"]["windows"]["fit"] > 0
     assert (out / "model.safetensors").is_file() and (out / "model.json").is_file()
-    cfg.write_text("epochs = 1\n[data]\nn_missions = 10\nmax_steps = 15\n")
+    cfg.write_text("epochs = 1\n[data]\nn_missions = 10\nmax_steps = 15\npad = false\n")
     res = CliRunner().invoke(app, ["train", "--config", str(cfg), "--out", str(out), "--no-ablation"])
     assert res.exit_code == 2 and "too few windows" in res.output
     cfg.write_text("epochs = 0\n")

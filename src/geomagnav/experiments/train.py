@@ -31,7 +31,8 @@ def train_command(
     cfg = load_training_config(config)
     scenario = load_scenario(cfg.data.base_scenario)
     results = train_and_save(cfg, scenario.spec, out, ablation=ablation, progress=not json_out)
-    summary = {stem: {"seconds": round(r.seconds, 2), **{k: r.meta.metrics[k] for k in ("windows", "test_deg", "test_first_deg")},
+    summary = {stem: {"seconds": round(r.seconds, 2), "timings": {k: round(v, 2) for k, v in (r.timings or {}).items()},
+                      **{k: r.meta.metrics[k] for k in ("windows", "test_deg", "test_first_deg")},
                       "val_loss": r.history[-1]["val_loss"], "calibration": r.meta.error_model.as_dict()}
                for stem, r in results.items()}
     if json_out:

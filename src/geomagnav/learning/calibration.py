@@ -10,6 +10,13 @@ an error of a few degrees would make η ≈ 0 everywhere, FINDINGS "Eq 33-34"); 
 then falls towards 0 when θ' departs from the prediction far more than usual, and the heading is
 the blend of eq 35 taken on the circle (unit vectors), not on the raw angle values. Angles in
 degrees clockwise from north.
+
+Distance bands (an extension): a prediction that is a few km off in position is a few degrees off
+in heading far from the destination and tens of degrees off close to it, so one N(μ, σ²) is too
+wide far out (an anomaly goes unnoticed) and too narrow close in (η drops in a regular field).
+With ``edges_km`` the MLE is also made per band of the predicted distance to go, and eq 34 uses
+the band the vehicle is in. Inside ``handover_km``, the calibrated position error of the network's
+own displacement prediction, its heading carries no direction, so η = 1 there (θ' steers).
 """
 
 from __future__ import annotations
@@ -30,17 +37,35 @@ class ErrorModel:
     """N(μ, σ²) of the window error e^n (degrees, degrees²), fitted from ``n`` windows.
 
     ``one_sided`` keeps η = 1 for e^n ≤ μ (closer agreement than usual is no anomaly); False
-    is eq 34 as printed, which also lowers η when e^n < μ.
+    is eq 34 as printed, which also lowers η when e^n < μ. ``bands`` are (upper edge km, μ, σ²,
+    n) per band of predicted distance to go, ascending (the last edge may be inf); empty = one
+    distribution. ``handover_km``: within this predicted distance to go η = 1.
     """
 
     mu: float
     sigma2: float
     n: int
     one_sided: bool = True
+    bands: tuple[tuple[float, float, float, int], ...] = ()
+    handover_km: float = 0.0
 
     def __post_init__(self):
-        if not (math.isfinite(self.mu) and math.isfinite(self.sigma2) and self.sigma2 > 0.0):
-            raise InputError(f"error model needs finite mu and sigma2 > 0, got mu={self.mu!r} sigma2={self.sigma2!r}")
+        for mu, s2 in [(self.mu, self.sigma2), *((b[1], b[2]) for b in self.bands)]:
+            if not (math.isfinite(mu) and math.isfinite(s2) and s2 > 0.0):
+                raise InputError(f"error model needs finite mu and sigma2 > 0, got mu={mu!r} sigma2={s2!r}")
+        if not (math.isfinite(self.handover_km) and self.handover_km >= 0.0):
+            raise InputError(f"error model handover_km must be finite and >= 0, got {self.handover_km!r}")
+        edges = [b[0] for b in self.bands]
+        if edges != sorted(edges):
+            raise InputError(f"error model bands must ascend, got edges {edges}")
+
+    def at(self, togo_km: float = math.nan) -> tuple[float, float]:
+        """(μ, σ²) for a predicted distance to go (NaN or no bands → the pooled fit)."""
+        if self.bands and math.isfinite(togo_km):
+            for edge, mu, s2, _ in self.bands:
+                if togo_km < edge:
+                    return mu, s2
+        return self.mu, self.sigma2
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -56,28 +81,52 @@ def window_error(theta_calc_deg, theta_pred_deg) -> float:
     return float(np.mean(d)) if d.size else math.nan
 
 
-def fit_error_mle(errors, one_sided: bool = True, min_sigma_deg: float = 0.5) -> ErrorModel:
+def _mle(e: np.ndarray, min_sigma_deg: float) -> tuple[float, float]:
+    mu = float(np.mean(e))
+    return mu, max(float(np.mean((e - mu) ** 2)), min_sigma_deg**2)
+
+
+def fit_error_mle(errors, one_sided: bool = True, min_sigma_deg: float = 0.5, togo_km=None,
+                  edges_km=(), handover_km: float = 0.0) -> ErrorModel:
     """MLE of a normal distribution for the window errors (eq 33-34).
 
     μ̂ = mean(e), σ̂² = mean((e - μ̂)²); σ̂ is floored at ``min_sigma_deg`` so a perfectly
-    consistent fit set cannot make η a step function.
+    consistent fit set cannot make η a step function. With ``togo_km`` (one predicted distance
+    to go per error) and ``edges_km`` (ascending upper edges; a last band up to inf is added),
+    the same MLE is also made per band; a band with fewer than 2 errors takes the pooled fit.
     """
     e = np.asarray(errors, dtype=float).ravel()
-    e = e[np.isfinite(e)]
-    if e.size < 2:
-        raise InputError(f"MLE of the heading error needs at least 2 finite windows, got {e.size}")
-    mu = float(np.mean(e))
-    sigma2 = max(float(np.mean((e - mu) ** 2)), min_sigma_deg**2)
-    return ErrorModel(mu=mu, sigma2=sigma2, n=int(e.size), one_sided=one_sided)
+    ok = np.isfinite(e)
+    if ok.sum() < 2:
+        raise InputError(f"MLE of the heading error needs at least 2 finite windows, got {int(ok.sum())}")
+    mu, sigma2 = _mle(e[ok], min_sigma_deg)
+    bands = []
+    if togo_km is not None and len(edges_km):
+        d = np.asarray(togo_km, dtype=float).ravel()
+        if d.shape != e.shape:
+            raise InputError(f"need one distance to go per error, got {d.size} for {e.size}")
+        lo = 0.0
+        for hi in [*map(float, edges_km), math.inf]:
+            sel = ok & (d >= lo) & (d < hi)
+            b_mu, b_s2 = _mle(e[sel], min_sigma_deg) if sel.sum() >= 2 else (mu, sigma2)
+            bands.append((hi, b_mu, b_s2, int(sel.sum())))
+            lo = hi
+    return ErrorModel(mu=mu, sigma2=sigma2, n=int(ok.sum()), one_sided=one_sided, bands=tuple(bands),
+                      handover_km=float(handover_km))
 
 
-def anomaly_weight(error_deg, model: ErrorModel):
-    """Eq 34: η = exp(-(e - μ)² / σ²); NaN error (no comparison possible) gives η = 0."""
+def anomaly_weight(error_deg, model: ErrorModel, togo_km: float = math.nan):
+    """Eq 34: η = exp(-(e - μ)² / σ²), (μ, σ²) of the distance band ``togo_km`` (see
+    `ErrorModel.at`); NaN error (no comparison possible) gives η = 0; η = 1 within
+    ``model.handover_km``."""
+    if togo_km < model.handover_km:
+        return 1.0
     e = np.asarray(error_deg, dtype=float)
-    d = e - model.mu
+    mu, sigma2 = model.at(togo_km)
+    d = e - mu
     if model.one_sided:
         d = np.maximum(d, 0.0)
-    eta = np.where(np.isfinite(e), np.exp(-(d**2) / model.sigma2), 0.0)
+    eta = np.where(np.isfinite(e), np.exp(-(d**2) / sigma2), 0.0)
     return float(eta) if eta.ndim == 0 else eta
 
 

@@ -85,6 +85,10 @@ class DataConfig(_Strict):
     anomaly_max_nt: float = Field(default=800.0, ge=0)
     anomaly_size_deg: tuple[float, float] = (1.0, 4.0)
     features: tuple[Literal["dr", "sig", "sig_err", "leg", "origin"], ...] = ("dr", "origin", "leg")
+    signature: tuple[Literal["Bx", "By", "Bz", "F", "H", "I", "D"], Literal["Bx", "By", "Bz", "F", "H", "I", "D"]] = Field(
+        default=("F", "I"), description="the two elements of S in the signature features (eq 20 uses D, I)")
+    pad: bool = Field(default=True, description="also train on the first T steps of a leg (front-padded windows) "
+                      "and on targets that run past its end (masked)")
 
     @model_validator(mode="after")
     def _check(self):
@@ -92,6 +96,8 @@ class DataConfig(_Strict):
             raise ValueError("min_leg_km must be < max_leg_km")
         if not self.features or len(set(self.features)) != len(self.features):
             raise ValueError("features must be a non-empty list without repeats")
+        if self.signature[0] == self.signature[1]:
+            raise ValueError("signature needs two different elements")
         return self
 
 
@@ -111,6 +117,10 @@ class TrainingConfig(_Strict):
     train_ratio: float = Field(default=0.7, gt=0, lt=1)
     validation_share: float = Field(default=0.2, gt=0, lt=1)
     attention: bool = True
+    target: Literal["heading", "displacement"] = Field(
+        default="displacement", description="what the (sin, cos) outputs of eq 31 are trained on: unit vectors of "
+        "the true headings, or the true remaining displacement (east, north) / displacement_scale_km")
+    displacement_scale_km: float = Field(default=100.0, gt=0)
     random_phase: bool = Field(default=False, description="redraw each fit leg's first window start "
                                "U{0..stride-1} every epoch (seeded), so the epochs cover every window phase")
     threads: int = Field(default=1, ge=1)
@@ -118,6 +128,8 @@ class TrainingConfig(_Strict):
     calibration_legs: int = Field(default=20, ge=1, description="validation legs flown to fit eq 33-34")
     calibration_reached_only: bool = False
     calibration_window: int | None = Field(default=None, ge=1, description="steps averaged in e of eq 33; None = T")
+    calibration_bands_km: tuple[float, ...] = Field(default=(25.0, 50.0, 100.0), description="upper edges of the "
+                                                    "predicted distance-to-go bands of the eq 34 fit (displacement models)")
     data: DataConfig = DataConfig()
 
 

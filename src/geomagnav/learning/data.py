@@ -10,9 +10,15 @@ Records. A leg with readings r = 0..N gives records j = 1..N; record j holds
 so that, at navigation step k, the last T records are known and the first element of the next
 window's truth, t_{k+1}, is the heading to steer from reading k.
 
+Each record also keeps r_j, the true remaining displacement (north, east) in km from reading j-1
+to the destination, the target of the ``displacement`` training mode, and the leg keeps x_0, the
+features at reading 0.
+
 Windows (eq 18-22). X_n = x over records s..s+T-1, Y_n = y over the same records, target
 Y*_{n+1} = t over records s+T..s+2T-1; starts s = 1, 1 + stride, ... (stride T is eq 19's
-non-overlapping (n-1)·T + k).
+non-overlapping (n-1)·T + k). With ``pad`` the starts begin at -T, so the network also learns the
+first T steps of a leg, where fewer than T records exist: a missing record is x_0 with no heading
+(y = NaN, embedded as the zero vector), and targets past the leg's end are NaN (masked in the loss).
 """
 
 from __future__ import annotations
@@ -38,21 +44,26 @@ class FeatureBuilder:
     """Map-free features of one leg's readings, in the order of ``groups`` (2 values each).
 
     ``dr``: DR displacement from the leg's first reading (north, east) in km (L_k, eq 19);
-    ``sig``: S_k = (D, I) (eq 20); ``sig_err``: S_k - S_d; ``leg``: S_o - S_d; ``origin``: S_o
-    (degrees; S_o is the signature of the leg's planned origin given in the `Destination`).
+    ``sig``: S_k, the ``signature`` elements of the reading ((D, I) in eq 20); ``sig_err``:
+    S_k - S_d; ``leg``: S_o - S_d; ``origin``: S_o (S_o is the signature of the leg's planned
+    origin given in the `Destination`). Units those of `FieldElements` (nT, degrees).
     A NaN reading (dropout) repeats the last finite signature (the leg's first reading must be
     finite; otherwise the destination's signature is used until a reading arrives).
     """
 
-    def __init__(self, groups, destination: Destination, first: Observation):
+    def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I")):
         unknown = [g for g in groups if g not in FEATURE_GROUPS]
         if unknown:
             raise ValueError(f"unknown feature groups {unknown}")
+        if len(signature) != 2:
+            raise ValueError(f"a signature has 2 elements, got {signature!r}")
         self.groups = tuple(groups)
+        self.signature = tuple(signature)
         self.n0, self.e0 = first.dr_north_m, first.dr_east_m
+        a, b = self.signature
         sd, so = destination.signature, destination.start_signature
-        self.sd = (float(sd.D), float(sd.I))
-        self.origin = (float(so.D), float(so.I))
+        self.sd = (float(getattr(sd, a)), float(getattr(sd, b)))
+        self.origin = (float(getattr(so, a)), float(getattr(so, b)))
         self.leg = (self.origin[0] - self.sd[0], self.origin[1] - self.sd[1])
         self.last = self.sd
 
@@ -61,7 +72,7 @@ class FeatureBuilder:
         return 2 * len(self.groups)
 
     def __call__(self, obs: Observation) -> np.ndarray:
-        d, i = float(obs.measured.D), float(obs.measured.I)
+        d, i = (float(getattr(obs.measured, c)) for c in self.signature)
         if math.isfinite(d) and math.isfinite(i):
             self.last = (d, i)
         d, i = self.last
@@ -79,13 +90,30 @@ class FeatureBuilder:
 class LegRecords:
     """Records 1..N of one leg: features x (N, F), headings y (N,), truth t (N,), and θ' (N,),
     the calculated heading (eq 7) the gradient estimator gave at reading j-1 (NaN if none);
-    ``leg`` is the leg's ((lat, lon) start, (lat, lon) destination) when known."""
+    ``leg`` is the leg's ((lat, lon) start, (lat, lon) destination) when known; ``x0`` (F,) the
+    features at reading 0 (default x_1) and ``r`` (N, 2) the remaining displacement (north, east)
+    km from reading j-1 (NaN when unknown)."""
 
     x: np.ndarray
     y: np.ndarray
     t: np.ndarray
     theta_calc: np.ndarray
     leg: tuple | None = None
+    x0: np.ndarray | None = None
+    r: np.ndarray | None = None
+
+    def padded(self, pad: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(x, y, t, r) with ``pad`` missing records in front (x_0, y = NaN) and ``pad`` NaN
+        targets behind, so record j of the leg is row j + pad."""
+        n, F = self.x.shape
+        x0 = self.x[0] if self.x0 is None else self.x0
+        r = np.full((n, 2), math.nan) if self.r is None else self.r
+        nan = np.full(pad, math.nan)
+        x = np.concatenate([np.tile(x0, (pad, 1)), self.x]) if pad else self.x
+        y = np.concatenate([nan, self.y])
+        t = np.concatenate([self.t, nan])
+        rr = np.concatenate([r, np.full((pad, 2), math.nan)])
+        return x, y, t, rr
 
     def __len__(self) -> int:
         return len(self.y)
@@ -94,13 +122,16 @@ class LegRecords:
 @dataclass(frozen=True)
 class Windows:
     """Stacked windows: X (M, T, F), Y (M, T), target (M, T) headings of the next window,
-    mission (M,) index of the leg each window came from, start (M,) first record index."""
+    mission (M,) index of the leg each window came from, start (M,) first record index (negative
+    for padded windows), displacement (M, T, 2) the remaining displacement (north, east) km
+    matching each target heading."""
 
     X: np.ndarray
     Y: np.ndarray
     target: np.ndarray
     mission: np.ndarray
     start: np.ndarray
+    displacement: np.ndarray
 
     def __len__(self) -> int:
         return len(self.Y)
@@ -121,48 +152,62 @@ def observations_from_trajectory(traj: dict) -> list[Observation]:
     ]
 
 
-def records_from_trajectory(traj: dict, groups, destination: Destination, theta_calc=None) -> LegRecords:
-    """Records of a single-leg trajectory (a `MissionResult.trajectory`), see the module docstring."""
+def records_from_trajectory(traj: dict, groups, destination: Destination, theta_calc=None, signature=("D", "I"),
+                            destination_utm=None) -> LegRecords:
+    """Records of a single-leg trajectory (a `MissionResult.trajectory`), see the module docstring;
+    ``destination_utm`` (north, east) metres gives the remaining displacements r."""
     obs = observations_from_trajectory(traj)
     n = len(obs)
-    fb = FeatureBuilder(groups, destination, obs[0])
+    fb = FeatureBuilder(groups, destination, obs[0], signature)
     feats = [fb(o) for o in obs]
     tc = np.full(n, math.nan) if theta_calc is None else np.asarray(theta_calc, float)
+    r = None
+    if destination_utm is not None:
+        r = np.stack([destination_utm[0] - traj["truth_north"][:-1], destination_utm[1] - traj["truth_east"][:-1]], 1) / 1000.0
     return LegRecords(
         x=np.asarray(feats[1:], float).reshape(n - 1, fb.n_features),
         y=np.asarray(traj["heading_cmd"][:-1], float),
         t=np.asarray(traj["bearing_true"][:-1], float),
         theta_calc=tc[:-1],
+        x0=np.asarray(feats[0], float),
+        r=r,
     )
 
 
-def window_starts(n_records: int, window: int, stride: int, offset: int = 0) -> np.ndarray:
+def window_starts(n_records: int, window: int, stride: int, offset: int = 0, pad: bool = False) -> np.ndarray:
     """Start indices (0-based into the records) of every (X_n, Y*_{n+1}) pair that fits, the
-    first at ``offset``."""
+    first at ``offset``; with ``pad`` they begin at ``offset - window`` and run while the target
+    has at least its first element."""
     if window < 1 or stride < 1 or offset < 0:
         raise ValueError("window and stride must be >= 1, offset >= 0")
+    if pad:
+        return np.arange(offset - window, n_records - window, stride, dtype=int)
     return np.arange(offset, max(n_records - 2 * window + 1, 0), stride, dtype=int)
 
 
-def make_windows(legs: list[LegRecords], window: int, stride: int, ids=None, offsets=None) -> Windows:
+def make_windows(legs: list[LegRecords], window: int, stride: int, ids=None, offsets=None, pad: bool = False) -> Windows:
     """Eq 18-22 over the legs ``ids`` (default all); windows never mix legs. ``offsets`` (one per
-    id, default 0) shifts each leg's first window start."""
+    id, default 0) shifts each leg's first window start; ``pad`` adds the leg's first T steps and
+    its last, partially known targets (module docstring)."""
     ids = range(len(legs)) if ids is None else ids
     offsets = np.zeros(len(ids), int) if offsets is None else offsets
-    X, Y, tg, mi, st = [], [], [], [], []
+    X, Y, tg, ds, mi, st = [], [], [], [], [], []
+    P = window if pad else 0
     for i, off in zip(ids, offsets):
         rec = legs[i]
-        for s in window_starts(len(rec), window, stride, int(off)):
-            X.append(rec.x[s : s + window])
-            Y.append(rec.y[s : s + window])
-            tg.append(rec.t[s + window : s + 2 * window])
+        x, y, t, r = rec.padded(P)
+        for s in window_starts(len(rec), window, stride, int(off), pad):
+            X.append(x[s + P : s + P + window])
+            Y.append(y[s + P : s + P + window])
+            tg.append(t[s + window : s + 2 * window])
+            ds.append(r[s + window : s + 2 * window])
             mi.append(i)
             st.append(s)
     F = legs[0].x.shape[1] if legs else 0
     if not X:
         return Windows(np.zeros((0, window, F)), np.zeros((0, window)), np.zeros((0, window)),
-                       np.zeros(0, int), np.zeros(0, int))
-    return Windows(np.stack(X), np.stack(Y), np.stack(tg), np.asarray(mi, int), np.asarray(st, int))
+                       np.zeros(0, int), np.zeros(0, int), np.zeros((0, window, 2)))
+    return Windows(np.stack(X), np.stack(Y), np.stack(tg), np.asarray(mi, int), np.asarray(st, int), np.stack(ds))
 
 
 def split_missions(n: int, train_ratio: float, validation_share: float, rng: np.random.Generator):

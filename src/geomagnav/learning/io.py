@@ -103,8 +103,10 @@ def _read_sidecar(p: Path) -> dict:
 
 
 def _error_model(cal: dict) -> ErrorModel:
+    bands = tuple((float(b[0]), float(b[1]), float(b[2]), int(b[3])) for b in cal.get("bands", ()))
     return ErrorModel(mu=float(cal["mu"]), sigma2=float(cal["sigma2"]), n=int(cal["n"]),
-                      one_sided=bool(cal.get("one_sided", True)))
+                      one_sided=bool(cal.get("one_sided", True)), bands=bands,
+                      handover_km=float(cal.get("handover_km", 0.0)))
 
 
 def _meta_from_sidecar(side: dict, where: Path) -> ModelMeta:

@@ -29,7 +29,7 @@ from geomagnav.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
 from geomagnav.learning.data import FeatureBuilder
 from geomagnav.navigators.base import Navigator, NavigatorParams, register
-from geomagnav.navigators.gradient import GradientHeadingEstimator
+from geomagnav.navigators.gradient import Element, GradientHeadingEstimator
 from geomagnav.sim.angles import circular_mean_deg
 from geomagnav.sim.observation import Command, Destination, Observation
 
@@ -60,7 +60,7 @@ class Predictor:
 
             def forward(self, x, y):
                 out = self.m(x, y)
-                return out.headings, out.alpha, out.beta
+                return out.unit, out.alpha, out.beta
 
         T, F = meta.window, meta.n_features
         with torch.inference_mode(False), torch.no_grad(), warnings.catch_warnings():
@@ -68,13 +68,31 @@ class Predictor:
             graph = torch.jit.trace(_Graph(model.eval()), (torch.zeros(1, T, F), torch.zeros(1, T, 2)))
             self._graph = torch.jit.freeze(graph.eval())
 
+    @property
+    def padded(self) -> bool:
+        """Whether the network was trained on the first T steps of a leg (front-padded windows)."""
+        return bool(self.meta.config.get("data", {}).get("pad", False))
+
+    @property
+    def signature(self) -> tuple[str, str]:
+        """The two field elements of the signature features."""
+        return tuple(self.meta.config.get("data", {}).get("signature", ("D", "I")))
+
     def __call__(self, x: np.ndarray, y: np.ndarray):
         torch = self._torch
         xt = torch.as_tensor(self.meta.normalise(np.asarray(x, float)), dtype=torch.float32).unsqueeze(0)
         yt = self._to_unit(torch.as_tensor(np.asarray(y, float), dtype=torch.float32)).unsqueeze(0)
         with torch.no_grad():
-            h, a, b = self._graph(xt, yt)
-        return h[0].numpy().astype(float), torch.diagonal(a[0]).numpy().astype(float), b[0, -1].numpy().astype(float)
+            u, a, b = self._graph(xt, yt)
+        u = u[0].numpy().astype(float)
+        headings = np.degrees(np.arctan2(u[:, 0], u[:, 1])) % 360.0
+        return headings, torch.diagonal(a[0]).numpy().astype(float), b[0, -1].numpy().astype(float), u
+
+    def distance_to_go_km(self, vectors: np.ndarray) -> np.ndarray:
+        """Lengths of output vectors in km (displacement-trained models; NaN otherwise)."""
+        if self.meta.config.get("target") != "displacement":
+            return np.full(len(vectors), math.nan)
+        return np.hypot(vectors[:, 0], vectors[:, 1]) * float(self.meta.config["displacement_scale_km"])
 
 
 @lru_cache(maxsize=8)
@@ -94,18 +112,26 @@ class LearnedParams(NavigatorParams):
     calibration_window : steps averaged in e of eq 33 (None → the model's training setting, T
         unless configured).
     gradient_window, min_angle_deg : the θ' estimator (eq 6), as in `gradient-2d`.
+    gradient_components : the two elements of S in θ' (eq 5 uses D, I; (F, I) is about 5x
+        better conditioned in the paper's region, docs/paper.md).
     one_sided : η = 1 while e ≤ μ (True) or eq 34 as printed (False); None → the model's setting.
     fixed_eta : steer with this η instead of eq 34 (the calibration runs use 1: fly θ' while the
         predictor watches); None → eq 34.
+    probes : ``"north-east"`` flies Algorithm 1's θ1 = 0, θ2 = 90; ``"straddle"`` flies
+        θ̄_0 ∓ ``probe_spread_deg``, around the network's first prediction, so the probes that
+        give J also make way (needs a model trained with ``pad``).
     """
 
     model: str | None = None
     prediction: Literal["step", "window"] = "step"
     calibration_window: int | None = Field(default=None, ge=1)
     gradient_window: int = Field(default=2, ge=2)
+    gradient_components: tuple[Element, Element] = ("F", "I")
     min_angle_deg: float = Field(default=20.0, gt=0, lt=90)
     one_sided: bool | None = None
     fixed_eta: float | None = Field(default=None, ge=0, le=1)
+    probes: Literal["north-east", "straddle"] = "straddle"
+    probe_spread_deg: float = Field(default=45.0, gt=0, lt=90)
 
 
 class _Learned(Navigator):
@@ -127,28 +153,46 @@ class _Learned(Navigator):
             raise ModelFileError(f"model {p.model or 'default'} has no hold-course calibration for {self.name}")
         if self.error_model is not None and p.one_sided is not None:
             self.error_model = replace(self.error_model, one_sided=p.one_sided)
-        self.estimator = GradientHeadingEstimator(("D", "I"), p.gradient_window, p.min_angle_deg, "secant")
+        self.estimator = GradientHeadingEstimator(p.gradient_components, p.gradient_window, p.min_angle_deg, "secant")
         self.cal_window = p.calibration_window or meta.config.get("calibration_window") or self.T
+        self.straddle = p.probes == "straddle" and self.use_network
+        if self.straddle and not self.predictor.padded:
+            raise ModelFileError(f"model {p.model or 'default'} was trained without pad; {self.name} needs probes = 'north-east'")
 
     def reset(self, destination: Destination, first_observation: Observation) -> None:
         self.estimator.reset(destination)
-        self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation)
+        self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature)
+        self.x0 = self.features(first_observation)
         self.xs: deque = deque(maxlen=self.T)
         self.ys: deque = deque(maxlen=self.T)
         self.diffs: deque = deque(maxlen=self.cal_window)
         self.window_pred: np.ndarray | None = None
         self.window_age = 0
+        if self.straddle:
+            theta0 = self._predict()[0]
+            spread = self.params.probe_spread_deg
+            self.estimator.probe_headings = ((theta0 - spread) % 360.0, (theta0 + spread) % 360.0)
+            self.window_pred = None
+
+    def _window(self) -> tuple[np.ndarray, np.ndarray]:
+        """The last T records, front-padded with x_0 and no heading while fewer exist."""
+        xs, ys = list(self.xs), list(self.ys)
+        missing = self.T - len(xs)
+        return np.asarray([self.x0] * missing + xs), np.asarray([math.nan] * missing + ys, float)
 
     def _predict(self) -> tuple[float, dict]:
         if not self.use_network:
             return circular_mean_deg(list(self.ys)), {}
         if self.params.prediction == "window" and self.window_pred is not None and self.window_age < self.T:
             theta = float(self.window_pred[self.window_age])
+            togo = float(self.window_togo[self.window_age])
             self.window_age += 1
-            return theta, {}
-        headings, alpha, beta = self.predictor(np.asarray(self.xs), np.asarray(self.ys))
+            return theta, {"togo_km": togo}
+        headings, alpha, beta, vectors = self.predictor(*self._window())
         self.window_pred, self.window_age = headings, 1
-        diag = {f"alpha_{i + 1:02d}": float(v) for i, v in enumerate(alpha)}
+        self.window_togo = self.predictor.distance_to_go_km(vectors)
+        diag = {"togo_km": float(self.window_togo[0])}
+        diag.update({f"alpha_{i + 1:02d}": float(v) for i, v in enumerate(alpha)})
         diag.update({f"beta_{i + 1:02d}": float(v) for i, v in enumerate(beta)})
         return float(headings[0]), diag
 
@@ -158,7 +202,8 @@ class _Learned(Navigator):
         if observation.k >= 1:
             self.xs.append(x)
             self.ys.append(observation.last_heading_deg)
-        if len(self.xs) < self.T or self.estimator.probing:
+        ready = len(self.xs) >= self.T or (self.predictor.padded and self.use_network)
+        if not ready or self.estimator.probing:
             return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": math.nan})
         theta_p, diag = self._predict()  # θ̄, eq 31
         self.diffs.append((theta_c, theta_p))
@@ -168,7 +213,7 @@ class _Learned(Navigator):
         elif self.params.fixed_eta is not None:
             eta = self.params.fixed_eta
         else:
-            eta = anomaly_weight(error, self.error_model)  # eq 34
+            eta = anomaly_weight(error, self.error_model, diag.get("togo_km", math.nan))  # eq 34
         theta = fuse_headings(theta_c, theta_p, eta)  # eq 35
         diag.update({"theta_calc": theta_c, "theta_pred": theta_p, "error": error, "eta": eta})
         return Command(theta, diagnostics=diag)

@@ -21,7 +21,10 @@ attention is exactly a plain encoder LSTM. Decoder (eq 26-30), for t = 1..T::
 
 Output (eq 31): Ȳ_{n+1} = V_y^T (W_y [h^d_T, c^d_T] + b_w) + b_y, 2T numbers read as
 (sin θ, cos θ) of the next window's T headings: the heading is atan2(sin, cos), which removes the
-0/360° wrap from the MSE loss of eq 32.
+0/360° wrap from the MSE loss of eq 32. The vectors need not be unit: trained on the remaining
+displacement (east, north) to the destination (``target = "displacement"``), their direction is the
+heading and their length the distance to go, so eq 32 weighs a heading error by the position error
+it makes.
 """
 
 from __future__ import annotations
@@ -31,13 +34,14 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-__all__ = ["TALSTM", "TALSTMOutput", "headings_to_unit", "unit_to_headings", "mse_loss", "wrapped_error_deg"]
+__all__ = ["TALSTM", "TALSTMOutput", "headings_to_unit", "unit_to_headings", "mse_loss", "masked_mse", "wrapped_error_deg"]
 
 
 def headings_to_unit(theta_deg: torch.Tensor) -> torch.Tensor:
-    """Headings (deg clockwise from north) → (..., 2) unit vectors (sin θ, cos θ) = (east, north)."""
+    """Headings (deg clockwise from north) → (..., 2) unit vectors (sin θ, cos θ) = (east, north);
+    a missing heading (NaN, a padded record) is the zero vector."""
     rad = torch.deg2rad(theta_deg)
-    return torch.stack((torch.sin(rad), torch.cos(rad)), dim=-1)
+    return torch.nan_to_num(torch.stack((torch.sin(rad), torch.cos(rad)), dim=-1), nan=0.0)
 
 
 def unit_to_headings(unit: torch.Tensor) -> torch.Tensor:
@@ -165,8 +169,15 @@ def _lstm_pointwise(gates: torch.Tensor, c: torch.Tensor, H: int) -> tuple[torch
 
 def mse_loss(pred_unit: torch.Tensor, target_deg: torch.Tensor) -> torch.Tensor:
     """Eq 32 on the unit-vector embedding: mean over windows, elements and (sin, cos) of the
-    squared difference. ``pred_unit`` (B, T, 2), ``target_deg`` (B, T) ground-truth headings."""
-    return torch.mean((pred_unit - headings_to_unit(target_deg)) ** 2)
+    squared difference. ``pred_unit`` (B, T, 2), ``target_deg`` (B, T) ground-truth headings;
+    NaN targets (past a leg's end) are left out."""
+    return masked_mse(pred_unit, headings_to_unit(target_deg), torch.isfinite(target_deg))
+
+
+def masked_mse(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Eq 32 over the (B, T, 2) vectors whose (B, T) ``mask`` is True."""
+    m = mask.unsqueeze(-1).to(pred.dtype)
+    return torch.sum(m * (pred - torch.nan_to_num(target)) ** 2) / torch.clamp(2.0 * m.sum(), min=1.0)
 
 
 def wrapped_error_deg(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:

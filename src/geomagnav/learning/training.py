@@ -34,6 +34,7 @@ class TrainResult:
     meta: object
     history: list[dict]
     seconds: float
+    timings: dict | None = None  # seconds per stage (not in the sidecar: the files stay reproducible)
 
 
 def set_determinism(seed: int, threads: int) -> None:
@@ -72,7 +73,9 @@ def generate_legs(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = 
         result = run_mission(spec, SurveyNavigator(cfg.data.excursion_deg, cfg.data.excursion_corr, gens["navigator"]),
                              generators=gens)
         dest = Destination(spec.signature(*b), spec.signature(*a), spec.epsilon[0], spec.components, spec.measure)
-        legs.append(replace(_leg_records(result.trajectory, cfg.data.features, dest), leg=(a, b)))
+        east, north = spec.projection.forward(*b)
+        rec = _leg_records(result.trajectory, cfg.data.features, dest, cfg.data.signature, (float(north), float(east)))
+        legs.append(replace(rec, leg=(a, b)))
     return legs
 
 
@@ -88,17 +91,17 @@ def _random_anomaly_field(field, a, b, cfg: TrainingConfig, rng: np.random.Gener
     return GeomagneticField(field.model, anomalies_from_config([peaks]))
 
 
-def _leg_records(traj: dict, features, dest: Destination) -> LegRecords:
+def _leg_records(traj: dict, features, dest: Destination, signature, dest_utm) -> LegRecords:
     from geomagnav.learning.data import observations_from_trajectory
 
     est = GradientHeadingEstimator()
     est.reset(dest)
     theta_calc = np.array([est.update(o) for o in observations_from_trajectory(traj)])
-    return records_from_trajectory(traj, features, dest, theta_calc)
+    return records_from_trajectory(traj, features, dest, theta_calc, signature, dest_utm)
 
 
 def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: bool, window: int,
-                     reached_only: bool = False) -> tuple[ErrorModel, ErrorModel]:
+                     reached_only: bool = False, bands_km=()) -> tuple[ErrorModel, ErrorModel]:
     """Error models N(μ, σ²) of eq 33-34 in the regime they are used: each validation leg is
     flown in the anomaly-free field with η ≡ 1 (steering θ', as where the field is regular) while
     the predictor watches; e of eq 33 is recorded at every step (``reached_only``: only on the
@@ -109,7 +112,7 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
     predictor = Predictor(model, meta)
     fits = []
     for cls in (AttentionDR, MLEGate):
-        errors = []
+        errors, togo, miss = [], [], []
         for (a, b), seed in zip(legs_ab, seeds):
             gens = mission_generators(int(seed))
             nav = cls(cls.Params(fixed_eta=1.0, calibration_window=window), gens["navigator"], predictor=predictor)
@@ -117,34 +120,80 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
             result = run_mission(leg, nav, generators=gens)
             if result.reached or not reached_only:
                 errors.append(result.trajectory["diag_error"])
+                togo.append(result.trajectory.get("diag_togo_km", np.full(len(errors[-1]), np.nan)))
+                miss.append(_position_error_km(result.trajectory, leg.projection.forward(*b)))
         if not errors:
             raise ConfigError("no calibration leg reached its destination with η = 1; cannot fit eq 33-34")
-        fits.append(fit_error_mle(np.concatenate(errors), one_sided))
+        banded = cls.use_network and np.isfinite(np.concatenate(togo)).any()
+        bands = bands_km if banded else ()
+        miss_km = np.concatenate(miss)
+        handover = float(np.percentile(miss_km[np.isfinite(miss_km)], 90)) if banded and np.isfinite(miss_km).any() else 0.0
+        fits.append(fit_error_mle(np.concatenate(errors), one_sided, togo_km=np.concatenate(togo),
+                                  edges_km=bands, handover_km=handover))
     return fits[0], fits[1]
 
 
-def _evaluate(model, X, Y, target, batch: int = 512) -> tuple[float, float, np.ndarray]:
-    """(eq 32 loss, mean absolute wrapped heading error in degrees, absolute error of each
-    window's first predicted heading, the one steered in navigation) over windows."""
+def _targets(cfg: TrainingConfig, w):
+    """The (M, T, 2) vectors eq 32 compares the outputs with, and the (M, T) mask of known ones."""
     import torch
 
-    from geomagnav.learning.ta_lstm import headings_to_unit, mse_loss, wrapped_error_deg
+    from geomagnav.learning.ta_lstm import headings_to_unit
 
+    if cfg.target == "displacement":
+        vec = torch.as_tensor(w.displacement[..., ::-1] / cfg.displacement_scale_km, dtype=torch.float32)  # (east, north)
+    else:
+        vec = headings_to_unit(torch.as_tensor(w.target, dtype=torch.float32))
+    return vec, torch.isfinite(torch.as_tensor(w.target)) & torch.isfinite(vec).all(-1)
+
+
+def _position_error_km(traj: dict, dest_en) -> np.ndarray:
+    """Per reading, |predicted - true| remaining displacement (km) of a displacement network (from
+    its diagnostics ``togo_km`` and ``theta_pred``; NaN where it made no prediction)."""
+    if "diag_togo_km" not in traj:
+        return np.full(len(traj["k"]), np.nan)
+    rho, th = traj["diag_togo_km"], np.radians(traj["diag_theta_pred"])
+    true_n = (dest_en[1] - traj["truth_north"]) / 1000.0
+    true_e = (dest_en[0] - traj["truth_east"]) / 1000.0
+    return np.hypot(rho * np.cos(th) - true_n, rho * np.sin(th) - true_e)
+
+
+def _evaluate(model, cfg: TrainingConfig, X, w, batch: int = 512) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """(eq 32 loss, mean absolute wrapped heading error in degrees, absolute heading error and
+    distance-to-go (km, NaN if unknown) of each window's first prediction, the one steered in
+    navigation) over the windows ``w`` with normalised features ``X``."""
+    import torch
+
+    from geomagnav.learning.ta_lstm import headings_to_unit, masked_mse, wrapped_error_deg
+
+    vec, mask = _targets(cfg, w)
     losses, errs, first, n = 0.0, 0.0, [], 0
     with torch.inference_mode():
         for i in range(0, len(X), batch):
             xb = torch.as_tensor(X[i : i + batch], dtype=torch.float32)
-            yb = headings_to_unit(torch.as_tensor(Y[i : i + batch], dtype=torch.float32))
-            tb = torch.as_tensor(target[i : i + batch], dtype=torch.float32)
+            yb = headings_to_unit(torch.as_tensor(w.Y[i : i + batch], dtype=torch.float32))
+            tb = torch.as_tensor(w.target[i : i + batch], dtype=torch.float32)
+            mb = mask[i : i + batch]
             out = model(xb, yb)
             err = wrapped_error_deg(out.headings, tb).abs()
-            losses += float(mse_loss(out.unit, tb)) * len(xb)
-            errs += float(err.mean()) * len(xb)
+            losses += float(masked_mse(out.unit, vec[i : i + batch], mb)) * len(xb)
+            errs += float(err[mb].mean()) * len(xb)
             first.append(err[:, 0].numpy())
             n += len(xb)
     if not n:
-        return math.nan, math.nan, np.zeros(0)
-    return losses / n, errs / n, np.concatenate(first).astype(float)
+        return math.nan, math.nan, np.zeros(0), np.zeros(0)
+    togo = np.hypot(w.displacement[:, 0, 0], w.displacement[:, 0, 1])
+    return losses / n, errs / n, np.concatenate(first).astype(float), togo
+
+
+def _by_distance(err: np.ndarray, togo: np.ndarray, edges=(0.0, 25.0, 100.0, math.inf)) -> dict:
+    """Median and p90 of the first-heading error per distance-to-go band (km)."""
+    out = {}
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        e = err[(togo >= lo) & (togo < hi)]
+        e = e[np.isfinite(e)]
+        if e.size:
+            out[f"{lo:g}-{hi:g}"] = {"median": float(np.median(e)), "p90": float(np.percentile(e, 90)), "windows": int(e.size)}
+    return out
 
 
 def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, legs: list[LegRecords] | None = None
@@ -155,12 +204,13 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     from tqdm import tqdm
 
     from geomagnav.learning.io import ModelMeta, package_version
-    from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit, mse_loss
+    from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit, masked_mse
 
     t0 = time.perf_counter()
     set_determinism(cfg.seed, cfg.threads)
     if legs is None:
         legs = generate_legs(cfg, base_spec, progress)
+    t_data = time.perf_counter()
     T = cfg.window
     stride = cfg.data.stride or T
     fit, val, test = split_missions(len(legs), cfg.train_ratio, cfg.validation_share,
@@ -168,13 +218,14 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     allx = np.concatenate([legs[i].x for i in fit])
     mean = allx.mean(axis=0)
     std = np.maximum(allx.std(axis=0), 1e-6)
-    w_fit, w_val, w_test = (make_windows(legs, T, stride, ids) for ids in (fit, val, test))
+    pad = cfg.data.pad
+    w_fit, w_val, w_test = (make_windows(legs, T, stride, ids, pad=pad) for ids in (fit, val, test))
     if len(w_fit) == 0 or len(w_val) == 0:
         raise ConfigError(f"too few windows to train: {len(w_fit)} fit, {len(w_val)} validation (more or longer missions)")
     norm = lambda w: ((w.X - mean) / std).astype(np.float32)  # noqa: E731
     tensors = lambda w: (torch.as_tensor(norm(w)), headings_to_unit(torch.as_tensor(w.Y, dtype=torch.float32)),  # noqa: E731
-                         torch.as_tensor(w.target, dtype=torch.float32))
-    X, Yu, tgt = tensors(w_fit)
+                         *_targets(cfg, w))
+    X, Yu, tgt, mask = tensors(w_fit)
 
     model = TALSTM(X.shape[-1], T, cfg.hidden, attention=cfg.attention)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate)
@@ -186,23 +237,24 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     for epoch in bar:
         model.train()
         if cfg.random_phase:
-            X, Yu, tgt = tensors(make_windows(legs, T, stride, fit, phase_rng.integers(0, stride, len(fit))))
+            X, Yu, tgt, mask = tensors(make_windows(legs, T, stride, fit, phase_rng.integers(0, stride, len(fit)), pad=pad))
         perm = torch.randperm(len(X), generator=gen)
         total = 0.0
         for i in range(0, len(X), cfg.batch_size):
             idx = perm[i : i + cfg.batch_size]
             opt.zero_grad()
-            loss = mse_loss(model(X[idx], Yu[idx]).unit, tgt[idx])  # eq 32
+            loss = masked_mse(model(X[idx], Yu[idx]).unit, tgt[idx], mask[idx])  # eq 32
             loss.backward()
             opt.step()
             total += float(loss.detach()) * len(idx)
         sched.step()
         model.eval()
-        val_loss, val_deg, _ = _evaluate(model, norm(w_val), w_val.Y, w_val.target)
+        val_loss, val_deg, _, _ = _evaluate(model, cfg, norm(w_val), w_val)
         history.append({"epoch": epoch + 1, "train_loss": total / len(X), "val_loss": val_loss, "val_deg": val_deg,
                         "lr": opt.param_groups[0]["lr"]})
         bar.set_postfix(loss=f"{total / len(X):.4f}", val=f"{val_loss:.4f}")
     model.eval()
+    t_fit = time.perf_counter()
     meta = ModelMeta(n_features=int(X.shape[-1]), window=T, hidden=cfg.hidden, attention=cfg.attention,
                      features=tuple(cfg.data.features), feature_mean=mean, feature_std=std,
                      error_model=ErrorModel(0.0, 1.0, 0), config=cfg.model_dump(mode="json"),
@@ -211,10 +263,11 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     cal_seeds = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA1])).integers(0, 2**31 - 1, len(cal_ids))
     err_net, err_hold = fit_calibrations(model, meta, anomaly_free(base_spec), [legs[i].leg for i in cal_ids],
                                          cal_seeds, cfg.calibration_one_sided, cfg.calibration_window or T,
-                                         cfg.calibration_reached_only)
-    test_loss, test_deg, _ = _evaluate(model, norm(w_test), w_test.Y, w_test.target)
-    w_step = make_windows(legs, T, 1, test)  # every navigation step's window (stride 1)
-    first = _evaluate(model, norm(w_step), w_step.Y, w_step.target)[2]
+                                         cfg.calibration_reached_only, cfg.calibration_bands_km)
+    t_cal = time.perf_counter()
+    test_loss, test_deg, _, _ = _evaluate(model, cfg, norm(w_test), w_test)
+    w_step = make_windows(legs, T, 1, test, pad=pad)  # every navigation step's window (stride 1)
+    first, togo = _evaluate(model, cfg, norm(w_step), w_step)[2:]
     seconds = time.perf_counter() - t0
     metrics = {"windows": {"fit": len(w_fit), "validation": len(w_val), "test": len(w_test)},
                "missions": {"fit": len(fit), "validation": len(val), "test": len(test)},
@@ -222,9 +275,11 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
                "test_first_deg": {"median": float(np.median(first)) if len(first) else math.nan,
                                   "p90": float(np.percentile(first, 90)) if len(first) else math.nan,
                                   "windows": len(first)},
+               "test_first_deg_by_km_to_go": _by_distance(first, togo),
                }
     meta = replace(meta, error_model=err_net, hold_error_model=err_hold, metrics=metrics)
-    return TrainResult(model, meta, history, seconds)
+    timings = {"survey_data": t_data - t0, "fit": t_fit - t_data, "calibration": t_cal - t_fit, "total": seconds}
+    return TrainResult(model, meta, history, seconds, timings)
 
 
 def train_and_save(cfg: TrainingConfig, base_spec: MissionSpec, out, ablation: bool = True, progress: bool = True

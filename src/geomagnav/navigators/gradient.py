@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
@@ -27,6 +28,7 @@ __all__ = ["PROBE_HEADINGS", "JacobianEstimator", "GradientHeadingEstimator", "G
 
 _ANGULAR = frozenset({"D", "I"})
 UPDATES = ("secant", "broyden")
+Element = Literal["Bx", "By", "Bz", "F", "H", "I", "D"]
 PROBE_HEADINGS = (0.0, 90.0)  # Algorithm 1: θ1 = 0 (north), θ2 = 90 (east)
 
 
@@ -216,6 +218,7 @@ class GradientHeadingEstimator:
 class Gradient2DParams(NavigatorParams):
     """``[methods.gradient-2d]``: the estimator's settings (defaults: eq 6 over two moves)."""
 
+    components: tuple[Element, Element] = ("D", "I")  # the elements of S (eq 5: D, I)
     window: int = Field(2, ge=2)  # moves in the eq 6 least-squares fit
     min_angle_deg: float = Field(20.0, gt=0.0, lt=90.0)  # spread that makes the moves span the plane
     keep_jacobian: bool = False  # carry J into the next leg instead of re-probing
@@ -231,7 +234,7 @@ class Gradient2D(Navigator):
         super().__init__(params, rng)
         p = self.params
         self.estimator = GradientHeadingEstimator(
-            ("D", "I"), p.window, p.min_angle_deg, "secant", keep_jacobian=p.keep_jacobian
+            p.components, p.window, p.min_angle_deg, "secant", keep_jacobian=p.keep_jacobian
         )
 
     def reset(self, destination: Destination, first_observation: Observation) -> None:
