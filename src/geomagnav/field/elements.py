@@ -7,11 +7,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 
-ELEMENT_NAMES: tuple[str, ...] = ("Bx", "By", "Bz", "F", "H", "I", "D")
+Element = Literal["Bx", "By", "Bz", "F", "H", "I", "D"]  # the name of one element, for validated configs
+ELEMENT_NAMES: tuple[str, ...] = get_args(Element)
 ELEMENT_UNITS: dict[str, str] = {
     "Bx": "nT",
     "By": "nT",

@@ -17,6 +17,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from geomagnav.config import StrictModel, read_toml, validation_message
 from geomagnav.errors import ConfigError
+from geomagnav.field.elements import Element
 
 __all__ = ["FEATURE_GROUPS", "Box", "DataConfig", "TrainingConfig", "load_training_config"]
 
@@ -85,7 +86,7 @@ class DataConfig(_Strict):
     anomaly_max_nt: float = Field(default=800.0, ge=0)
     anomaly_size_deg: tuple[float, float] = (1.0, 4.0)
     features: tuple[Literal["dr", "sig", "sig_err", "leg", "origin"], ...] = ("dr", "origin", "leg")
-    signature: tuple[Literal["Bx", "By", "Bz", "F", "H", "I", "D"], Literal["Bx", "By", "Bz", "F", "H", "I", "D"]] = Field(
+    signature: tuple[Element, Element] = Field(
         default=("F", "I"), description="the two elements of S in the signature features (eq 20 uses D, I)")
     pad: bool = Field(default=True, description="also train on the first T steps of a leg (front-padded windows) "
                       "and on targets that run past its end (masked)")

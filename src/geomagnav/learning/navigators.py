@@ -29,9 +29,9 @@ from geomagnav.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
 from geomagnav.learning.data import FeatureBuilder
 from geomagnav.navigators.base import Navigator, NavigatorParams, register
-from geomagnav.navigators.gradient import Element, GradientHeadingEstimator
+from geomagnav.navigators.gradient import GradientHeadingEstimator
 from geomagnav.sim.angles import circular_mean_deg
-from geomagnav.sim.observation import Command, Destination, Observation
+from geomagnav.sim.observation import Command, Destination, Element, Observation
 
 __all__ = ["LearnedParams", "AttentionDR", "TALSTMOnly", "LSTMNoAttention", "MLEGate", "Predictor", "load_predictor"]
 
@@ -46,11 +46,17 @@ class Predictor:
     def __init__(self, model, meta):
         import torch
 
-        from geomagnav.learning.ta_lstm import headings_to_unit
+        from geomagnav.learning.ta_lstm import headings_to_unit, unit_to_headings
 
         self.meta = meta
         self.window = meta.window
+        data = meta.config.get("data", {})
+        self.padded = bool(data.get("pad", False))  # trained on the first T steps of a leg (front-padded windows)
+        self.signature = tuple(data.get("signature", ("D", "I")))  # the two elements of the signature features
+        displacement = meta.config.get("target") == "displacement"
+        self._km_per_unit = float(meta.config["displacement_scale_km"]) if displacement else math.nan
         self._to_unit = headings_to_unit
+        self._to_headings = unit_to_headings
         self._torch = torch
 
         class _Graph(torch.nn.Module):
@@ -68,31 +74,18 @@ class Predictor:
             graph = torch.jit.trace(_Graph(model.eval()), (torch.zeros(1, T, F), torch.zeros(1, T, 2)))
             self._graph = torch.jit.freeze(graph.eval())
 
-    @property
-    def padded(self) -> bool:
-        """Whether the network was trained on the first T steps of a leg (front-padded windows)."""
-        return bool(self.meta.config.get("data", {}).get("pad", False))
-
-    @property
-    def signature(self) -> tuple[str, str]:
-        """The two field elements of the signature features."""
-        return tuple(self.meta.config.get("data", {}).get("signature", ("D", "I")))
-
     def __call__(self, x: np.ndarray, y: np.ndarray):
         torch = self._torch
         xt = torch.as_tensor(self.meta.normalise(np.asarray(x, float)), dtype=torch.float32).unsqueeze(0)
         yt = self._to_unit(torch.as_tensor(np.asarray(y, float), dtype=torch.float32)).unsqueeze(0)
         with torch.no_grad():
             u, a, b = self._graph(xt, yt)
-        u = u[0].numpy().astype(float)
-        headings = np.degrees(np.arctan2(u[:, 0], u[:, 1])) % 360.0
-        return headings, torch.diagonal(a[0]).numpy().astype(float), b[0, -1].numpy().astype(float), u
+        return (self._to_headings(u[0].double()).numpy(), torch.diagonal(a[0]).numpy().astype(float),
+                b[0, -1].numpy().astype(float), u[0].numpy().astype(float))
 
     def distance_to_go_km(self, vectors: np.ndarray) -> np.ndarray:
         """Lengths of output vectors in km (displacement-trained models; NaN otherwise)."""
-        if self.meta.config.get("target") != "displacement":
-            return np.full(len(vectors), math.nan)
-        return np.hypot(vectors[:, 0], vectors[:, 1]) * float(self.meta.config["displacement_scale_km"])
+        return np.hypot(vectors[:, 0], vectors[:, 1]) * self._km_per_unit
 
 
 @lru_cache(maxsize=8)
@@ -156,6 +149,7 @@ class _Learned(Navigator):
         self.estimator = GradientHeadingEstimator(p.gradient_components, p.gradient_window, p.min_angle_deg, "secant")
         self.cal_window = p.calibration_window or meta.config.get("calibration_window") or self.T
         self.straddle = p.probes == "straddle" and self.use_network
+        self.predicts_from_start = self.predictor.padded and self.use_network
         if self.straddle and not self.predictor.padded:
             raise ModelFileError(f"model {p.model or 'default'} was trained without pad; {self.name} needs probes = 'north-east'")
 
@@ -202,7 +196,7 @@ class _Learned(Navigator):
         if observation.k >= 1:
             self.xs.append(x)
             self.ys.append(observation.last_heading_deg)
-        ready = len(self.xs) >= self.T or (self.predictor.padded and self.use_network)
+        ready = len(self.xs) >= self.T or self.predicts_from_start
         if not ready or self.estimator.probing:
             return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": math.nan})
         theta_p, diag = self._predict()  # θ̄, eq 31

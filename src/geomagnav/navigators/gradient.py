@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from typing import Literal
 
 import numpy as np
 from pydantic import Field
@@ -22,13 +21,12 @@ from pydantic import Field
 from geomagnav.navigators.base import Navigator, NavigatorParams, register
 from geomagnav.sim.angles import bearing_deg
 from geomagnav.sim.objective import Objective, element_vector
-from geomagnav.sim.observation import Command, Destination, Observation
+from geomagnav.sim.observation import Command, Destination, Element, Observation
 
 __all__ = ["PROBE_HEADINGS", "JacobianEstimator", "GradientHeadingEstimator", "Gradient2DParams", "Gradient2D"]
 
 _ANGULAR = frozenset({"D", "I"})
 UPDATES = ("secant", "broyden")
-Element = Literal["Bx", "By", "Bz", "F", "H", "I", "D"]
 PROBE_HEADINGS = (0.0, 90.0)  # Algorithm 1: θ1 = 0 (north), θ2 = 90 (east)
 
 

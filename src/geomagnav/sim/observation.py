@@ -13,9 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from geomagnav.field.elements import FieldElements
+from geomagnav.field.elements import Element, FieldElements
 
-__all__ = ["Observation", "Destination", "Command"]
+__all__ = ["Observation", "Destination", "Command", "Element"]
 
 
 @dataclass(frozen=True, slots=True)
