@@ -4,6 +4,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 import torch
 from typer.testing import CliRunner
 
@@ -63,3 +64,27 @@ def test_random_phase_is_seeded_and_changes_the_windows():
     b = train(cfg, base_spec(), progress=False, legs=list(tiny_legs()))
     assert a.history == b.history
     assert a.history != tiny_result(0).history
+
+
+def test_hold_course_calibration_flies_its_own_legs():
+    from geomagnav.learning.training import anomaly_free, fit_calibrations
+
+    r = tiny_result()
+    legs = [leg.leg for leg in tiny_legs()[:3]]
+    spec = anomaly_free(base_spec())
+    kw = dict(one_sided=True, window=TINY.window)
+    net_a, hold_a = fit_calibrations(r.model, r.meta, spec, legs[:1], [1, 2], **kw)
+    net_b, hold_b = fit_calibrations(r.model, r.meta, spec, legs[:1], [1, 2], hold_legs_ab=legs[1:], **kw)
+    assert net_a == net_b  # the network's gate is fitted on legs_ab alone
+    assert hold_b.n != hold_a.n  # the hold-course gate on its own legs
+
+
+def test_calibration_routes_are_validated(tmp_path):
+    from geomagnav.errors import ConfigError
+    from geomagnav.learning.config import TrainingConfig, load_training_config
+
+    assert TrainingConfig().calibration_routes == "region"
+    p = tmp_path / "t.toml"
+    p.write_text('calibration_routes = "everywhere"\n')
+    with pytest.raises(ConfigError, match="calibration_routes"):
+        load_training_config(p)

@@ -126,7 +126,10 @@ class TrainingConfig(_Strict):
                                "U{0..stride-1} every epoch (seeded), so the epochs cover every window phase")
     threads: int = Field(default=1, ge=1)
     calibration_one_sided: bool = True
-    calibration_legs: int = Field(default=20, ge=1, description="validation legs flown to fit eq 33-34")
+    calibration_legs: int = Field(default=20, ge=1, description="legs flown to fit eq 33-34")
+    calibration_routes: Literal["validation", "region"] = Field(  # of the network; hold-course: validation
+        default="region", description="the validation split's legs, or fresh random legs anywhere in the "
+        "region (the excluded boxes included: the calibration flies the anomaly-free field)")
     calibration_reached_only: bool = False
     calibration_window: int | None = Field(default=None, ge=1, description="steps averaged in e of eq 33; None = T")
     calibration_bands_km: tuple[float, ...] = Field(default=(25.0, 50.0, 100.0), description="upper edges of the "

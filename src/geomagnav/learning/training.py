@@ -101,19 +101,20 @@ def _leg_records(traj: dict, features, dest: Destination, signature, dest_utm) -
 
 
 def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: bool, window: int,
-                     reached_only: bool = False, bands_km=()) -> tuple[ErrorModel, ErrorModel]:
-    """Error models N(μ, σ²) of eq 33-34 in the regime they are used: each validation leg is
-    flown in the anomaly-free field with η ≡ 1 (steering θ', as where the field is regular) while
-    the predictor watches; e of eq 33 is recorded at every step (``reached_only``: only on the
-    legs that reach, where θ' itself works). Returns the models of the
-    network (attention-dr) and of the hold-course predictor (mle-gate)."""
+                     reached_only: bool = False, bands_km=(), hold_legs_ab=None) -> tuple[ErrorModel, ErrorModel]:
+    """Error models N(μ, σ²) of eq 33-34 in the regime they are used: each leg is flown in the
+    anomaly-free field with η ≡ 1 (steering θ', as where the field is regular) while the
+    predictor watches; e of eq 33 is recorded at every step (``reached_only``: only on the
+    legs that reach, where θ' itself works), with the predicted distance to go for the
+    ``bands_km`` fit. Returns the models of the network (attention-dr, on ``legs_ab``) and of the
+    hold-course predictor (mle-gate, one band, on ``hold_legs_ab``, default ``legs_ab``)."""
     from geomagnav.learning.navigators import AttentionDR, MLEGate, Predictor
 
     predictor = Predictor(model, meta)
     fits = []
-    for cls in (AttentionDR, MLEGate):
+    for cls, legs in ((AttentionDR, legs_ab), (MLEGate, legs_ab if hold_legs_ab is None else hold_legs_ab)):
         errors, togo, miss = [], [], []
-        for (a, b), seed in zip(legs_ab, seeds):
+        for (a, b), seed in zip(legs, seeds):
             gens = mission_generators(int(seed))
             nav = cls(cls.Params(fixed_eta=1.0, calibration_window=window), gens["navigator"], predictor=predictor)
             leg = replace(spec, start=a, waypoints=(b,), epsilon=spec.epsilon[:1])
@@ -259,11 +260,15 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
                      features=tuple(cfg.data.features), feature_mean=mean, feature_std=std,
                      error_model=ErrorModel(0.0, 1.0, 0), config=cfg.model_dump(mode="json"),
                      data_hash=data_hash(legs), package_version=package_version())
-    cal_ids = val[: cfg.calibration_legs]
-    cal_seeds = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA1])).integers(0, 2**31 - 1, len(cal_ids))
-    err_net, err_hold = fit_calibrations(model, meta, anomaly_free(base_spec), [legs[i].leg for i in cal_ids],
+    val_legs = [legs[i].leg for i in val[: cfg.calibration_legs]]
+    cal_legs = val_legs
+    if cfg.calibration_routes == "region":  # the network's error off its training routes; hold-course has none
+        cal_cfg = cfg.model_copy(update={"data": cfg.data.model_copy(update={"exclude": (), "n_missions": cfg.calibration_legs})})
+        cal_legs = sample_legs(cal_cfg, base_spec.projection, np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA2])))
+    cal_seeds = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA1])).integers(0, 2**31 - 1, len(cal_legs))
+    err_net, err_hold = fit_calibrations(model, meta, anomaly_free(base_spec), cal_legs,
                                          cal_seeds, cfg.calibration_one_sided, cfg.calibration_window or T,
-                                         cfg.calibration_reached_only, cfg.calibration_bands_km)
+                                         cfg.calibration_reached_only, cfg.calibration_bands_km, val_legs)
     t_cal = time.perf_counter()
     test_loss, test_deg, _, _ = _evaluate(model, cfg, norm(w_test), w_test)
     w_step = make_windows(legs, T, 1, test, pad=pad)  # every navigation step's window (stride 1)
