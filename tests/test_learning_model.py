@@ -56,6 +56,50 @@ def test_gradient_step_lowers_loss():
     assert all(p.grad is not None for p in m.parameters())
 
 
+@pytest.mark.parametrize("attention", [True, False])
+def test_backprop_equals_autograd(attention):
+    """The hand-written backpropagation through time gives autograd's loss and gradients (float64,
+    masked and NaN targets included); the unused attention weights get no gradient, as in autograd."""
+    from geomagnav.learning.ta_lstm import masked_mse
+
+    torch.manual_seed(1)
+    m = TALSTM(F, T, 20, attention=attention).double()
+    x, y, _ = _inputs()
+    x, y = x.double(), y.double()
+    g = torch.Generator().manual_seed(2)
+    target = torch.randn(B, T, 2, generator=g, dtype=torch.float64)
+    mask = torch.rand(B, T, generator=g) > 0.3
+    target[~mask] = float("nan")
+    loss = masked_mse(m(x, y).unit, target, mask)
+    loss.backward()
+    ref = {n: p.grad for n, p in m.named_parameters()}
+    m.zero_grad()
+    assert float(m.backprop(x, y, target, mask)) == pytest.approx(float(loss.detach()), rel=1e-12)
+    for name, p in m.named_parameters():
+        if ref[name] is None:
+            assert p.grad is None, name
+        else:
+            torch.testing.assert_close(p.grad, ref[name], rtol=1e-9, atol=1e-12, msg=name)
+    assert (ref["V_e.weight"] is None) == (not attention)
+
+
+def test_backprop_step_lowers_loss():
+    from geomagnav.learning.ta_lstm import masked_mse
+
+    torch.manual_seed(0)
+    m = TALSTM(F, T, 20)
+    x, y, target = _inputs()
+    vec, mask = headings_to_unit(target), torch.ones(B, T, dtype=torch.bool)
+    opt = torch.optim.Adam(m.parameters(), lr=0.005, fused=True)
+    with torch.no_grad():
+        before = float(masked_mse(m(x, y).unit, vec, mask))
+    for _ in range(5):
+        m.backprop(x, y, vec, mask)
+        opt.step()
+    with torch.no_grad():
+        assert float(masked_mse(m(x, y).unit, vec, mask)) < before
+
+
 def test_output_device_follows_input():
     m = TALSTM(F, T, 20).to("meta")
     x, y, _ = _inputs()
