@@ -23,6 +23,15 @@ def test_same_seed_gives_identical_weights():
     assert not torch.equal(a.model.state_dict()["V_y.weight"], c.model.state_dict()["V_y.weight"])
 
 
+def test_survey_legs_do_not_depend_on_the_worker_count():
+    from geomagnav.learning.data import data_hash
+    from geomagnav.learning.training import generate_legs
+
+    serial = generate_legs(TINY, base_spec(), workers=1)
+    assert data_hash(serial) == data_hash(list(tiny_legs()))  # default: one process per CPU
+    assert data_hash(generate_legs(TINY, base_spec(), workers=3)) == data_hash(serial)
+
+
 def test_training_reports_split_and_calibration():
     r = tiny_result()
     m = r.meta.metrics

@@ -21,6 +21,8 @@ def train_command(
     config: Annotated[Optional[Path], typer.Option("--config", help="training TOML (default: the paper's config)")] = None,
     ablation: Annotated[bool, typer.Option(help="also train the lstm-no-attention network")] = True,
     json_out: Annotated[bool, typer.Option("--json", help="print a JSON summary")] = False,
+    workers: Annotated[Optional[int], typer.Option("--workers", min=1, help="processes flying the survey legs "
+                                                   "(default: one per CPU; the model does not depend on it)")] = None,
 ) -> None:
     """Train the TA-LSTM on simulated survey missions and save weights + sidecar (safetensors, JSON)."""
     import json
@@ -30,7 +32,7 @@ def train_command(
 
     cfg = load_training_config(config)
     scenario = load_scenario(cfg.data.base_scenario)
-    results = train_and_save(cfg, scenario.spec, out, ablation=ablation, progress=not json_out)
+    results = train_and_save(cfg, scenario.spec, out, ablation=ablation, progress=not json_out, workers=workers)
     summary = {stem: {"seconds": round(r.seconds, 2), "timings": {k: round(v, 2) for k, v in (r.timings or {}).items()},
                       **{k: r.meta.metrics[k] for k in ("windows", "test_deg", "test_first_deg")},
                       "val_loss": r.history[-1]["val_loss"], "calibration": r.meta.error_model.as_dict()}

@@ -54,29 +54,68 @@ def anomaly_free(spec: MissionSpec) -> MissionSpec:
     return replace(spec, field=field)
 
 
-def generate_legs(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = False) -> list[LegRecords]:
+def generate_legs(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = False, workers: int | None = None
+                  ) -> list[LegRecords]:
     """Fly ``cfg.data.n_missions`` survey legs (seeded from ``cfg.seed``) and return their records,
-    with the calculated heading θ' (eq 7) replayed along each leg by the gradient estimator."""
+    with the calculated heading θ' (eq 7) replayed along each leg by the gradient estimator.
+
+    Every random draw is made first, in order, from the config's seed; the legs are then flown
+    by ``workers`` forked processes (None: one per CPU), each leg from its own seed, so the
+    records are the same for any number of workers."""
     from tqdm import tqdm
 
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0x5EED]))
     spec0 = anomaly_free(base_spec)
     pairs = sample_legs(cfg, spec0.projection, rng)
     seeds = rng.integers(0, 2**31 - 1, size=len(pairs))
-    legs = []
-    for (a, b), seed in tqdm(list(zip(pairs, seeds)), desc="survey missions", disable=not progress, leave=False):
-        eps = (cfg.data.survey_epsilon,) if cfg.data.survey_epsilon else spec0.epsilon[:1]
+    eps = (cfg.data.survey_epsilon,) if cfg.data.survey_epsilon else spec0.epsilon[:1]
+    plans = []
+    for (a, b), seed in zip(pairs, seeds):
         spec = replace(spec0, start=a, waypoints=(b,), epsilon=eps, max_iterations=cfg.data.max_steps)
         if rng.random() < cfg.data.anomaly_fraction:
             spec = replace(spec, field=_random_anomaly_field(spec0.field, a, b, cfg, rng))
-        gens = mission_generators(int(seed))
-        result = run_mission(spec, SurveyNavigator(cfg.data.excursion_deg, cfg.data.excursion_corr, gens["navigator"]),
-                             generators=gens)
-        dest = Destination(spec.signature(*b), spec.signature(*a), spec.epsilon[0], spec.components, spec.measure)
-        east, north = spec.projection.forward(*b)
-        rec = _leg_records(result.trajectory, cfg.data.features, dest, cfg.data.signature, (float(north), float(east)))
-        legs.append(replace(rec, leg=(a, b)))
-    return legs
+        plans.append((spec, int(seed)))
+    global _SURVEY
+    _SURVEY = (cfg.data, plans)
+    workers = min(_survey_workers(workers), len(plans))
+    try:
+        if workers > 1:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
+                flown = pool.map(_fly_survey_leg, range(len(plans)), chunksize=8)
+                return list(tqdm(flown, total=len(plans), desc="survey missions", disable=not progress, leave=False))
+        return [_fly_survey_leg(i) for i in tqdm(range(len(plans)), desc="survey missions", disable=not progress,
+                                                  leave=False)]
+    finally:
+        _SURVEY = None
+
+
+_SURVEY: tuple | None = None  # (DataConfig, [(spec, seed)]) of the legs being flown, read by forked workers
+
+
+def _survey_workers(requested: int | None) -> int:
+    """Worker processes for the survey legs: ``requested``, or the CPU count (1 without fork)."""
+    import multiprocessing as mp
+    import os
+
+    if "fork" not in mp.get_all_start_methods():
+        return 1
+    return requested or max(1, os.cpu_count() or 1)
+
+
+def _fly_survey_leg(i: int) -> LegRecords:
+    data, plans = _SURVEY
+    spec, seed = plans[i]
+    gens = mission_generators(seed)
+    result = run_mission(spec, SurveyNavigator(data.excursion_deg, data.excursion_corr, gens["navigator"]),
+                         generators=gens)
+    a, b = spec.start, spec.waypoints[0]
+    dest = Destination(spec.signature(*b), spec.signature(*a), spec.epsilon[0], spec.components, spec.measure)
+    east, north = spec.projection.forward(*b)
+    rec = _leg_records(result.trajectory, data.features, dest, data.signature, (float(north), float(east)))
+    return replace(rec, leg=(a, b))
 
 
 def _random_anomaly_field(field, a, b, cfg: TrainingConfig, rng: np.random.Generator):
@@ -197,20 +236,20 @@ def _by_distance(err: np.ndarray, togo: np.ndarray, edges=(0.0, 25.0, 100.0, mat
     return out
 
 
-def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, legs: list[LegRecords] | None = None
-          ) -> TrainResult:
+def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, legs: list[LegRecords] | None = None,
+          workers: int | None = None) -> TrainResult:
     """Train a TA-LSTM with ``cfg`` on survey missions flown in ``base_spec``'s setting (its
     vehicle, sensors, epoch, model and zone; anomalies removed). Same config → same weights."""
     import torch
     from tqdm import tqdm
 
     from geomagnav.learning.io import ModelMeta, package_version
-    from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit, masked_mse
+    from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit
 
     t0 = time.perf_counter()
     set_determinism(cfg.seed, cfg.threads)
     if legs is None:
-        legs = generate_legs(cfg, base_spec, progress)
+        legs = generate_legs(cfg, base_spec, progress, workers)
     t_data = time.perf_counter()
     T = cfg.window
     stride = cfg.data.stride or T
@@ -229,7 +268,7 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     X, Yu, tgt, mask = tensors(w_fit)
 
     model = TALSTM(X.shape[-1], T, cfg.hidden, attention=cfg.attention)
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, fused=True)
     sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.lr_drop_period, gamma=cfg.lr_drop_factor)
     gen = torch.Generator().manual_seed(cfg.seed)
     phase_rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xF4A5E]))
@@ -243,11 +282,9 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
         total = 0.0
         for i in range(0, len(X), cfg.batch_size):
             idx = perm[i : i + cfg.batch_size]
-            opt.zero_grad()
-            loss = masked_mse(model(X[idx], Yu[idx]).unit, tgt[idx], mask[idx])  # eq 32
-            loss.backward()
+            loss = model.backprop(X[idx], Yu[idx], tgt[idx], mask[idx])  # eq 32 and its gradient
             opt.step()
-            total += float(loss.detach()) * len(idx)
+            total += float(loss) * len(idx)
         sched.step()
         model.eval()
         val_loss, val_deg, _, _ = _evaluate(model, cfg, norm(w_val), w_val)
@@ -287,19 +324,24 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     return TrainResult(model, meta, history, seconds, timings)
 
 
-def train_and_save(cfg: TrainingConfig, base_spec: MissionSpec, out, ablation: bool = True, progress: bool = True
-                   ) -> dict[str, TrainResult]:
+def train_and_save(cfg: TrainingConfig, base_spec: MissionSpec, out, ablation: bool = True, progress: bool = True,
+                   workers: int | None = None) -> dict[str, TrainResult]:
     """Train the TA-LSTM (stem ``model``) and, with ``ablation``, the same network with uniform
-    attention (stem ``model-no-attention``) on the same survey data; save both into ``out``."""
+    attention (stem ``model-no-attention``) on the same survey data; save both into ``out``.
+    Each result's timings count the shared survey legs (``workers`` processes fly them)."""
     from geomagnav.learning.io import save_model
     from geomagnav.learning.navigators import NO_ATTENTION_STEM
 
-    legs = generate_legs(cfg, base_spec, progress)
+    t0 = time.perf_counter()
+    legs = generate_legs(cfg, base_spec, progress, workers)
+    t_data = time.perf_counter() - t0
     runs = {"model": cfg}
     if ablation:
         runs[NO_ATTENTION_STEM] = cfg.model_copy(update={"attention": False})
     results = {}
     for stem, c in runs.items():
-        results[stem] = r = train(c, base_spec, progress=progress, legs=legs)
+        r = train(c, base_spec, progress=progress, legs=legs)
+        timings = {**r.timings, "survey_data": t_data, "total": r.timings["total"] + t_data}
+        results[stem] = r = replace(r, seconds=timings["total"], timings=timings)
         save_model(out, r.model, r.meta, stem=stem)
     return results
