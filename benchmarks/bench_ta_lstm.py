@@ -4,7 +4,9 @@ Run: .venv/bin/python benchmarks/bench_ta_lstm.py [--skip-training] [--steps N]
 
 Targets (issue 4): training with the paper's config (data generation included) <= 60 s on this
 2-core machine; the network adds <= 2 ms per navigation step (attention-dr step minus
-gradient-2d step on paper-clean, and the bare traced forward pass).
+gradient-2d step on paper-clean, and the bare traced forward pass). One training batch (20 windows)
+is timed with the hand-written backpropagation the training uses and, as the reference, with
+autograd on the same network.
 """
 
 from __future__ import annotations
@@ -27,7 +29,41 @@ def bench_training() -> dict:
         t0 = time.perf_counter()
         res = train_and_save(cfg, spec, out, ablation=False, progress=False)["model"]
         total = time.perf_counter() - t0
-    return {"train_total_s": total, "train_fit_s": res.seconds, "windows": res.meta.metrics["windows"]["fit"]}
+    stages = {f"train_{k}_s": v for k, v in res.timings.items() if k != "total"}
+    return {"train_total_s": total, **stages, "windows": res.meta.metrics["windows"]["fit"]}
+
+
+def bench_batch(n: int) -> dict:
+    """ms per Adam step on one batch of 20 windows: `TALSTM.backprop` vs autograd's backward."""
+    import torch
+
+    from geomagnav.learning.ta_lstm import TALSTM, masked_mse
+
+    torch.manual_seed(0)
+    model = TALSTM(6, 20, 20)
+    x, y, target = torch.randn(20, 20, 6), torch.randn(20, 20, 2), torch.randn(20, 20, 2)
+    mask = torch.rand(20, 20) > 0.1
+    opt = torch.optim.Adam(model.parameters(), lr=0.005, fused=True)
+
+    def autograd_step():
+        opt.zero_grad()
+        masked_mse(model(x, y).unit, target, mask).backward()
+        opt.step()
+
+    def backprop_step():
+        model.backprop(x, y, target, mask)
+        opt.step()
+
+    best = {"batch_backprop_ms": np.inf, "batch_autograd_ms": np.inf}
+    for _ in range(3):  # interleaved, best of three
+        for key, step in (("batch_backprop_ms", backprop_step), ("batch_autograd_ms", autograd_step)):
+            for _ in range(10):
+                step()
+            t0 = time.perf_counter()
+            for _ in range(n):
+                step()
+            best[key] = min(best[key], (time.perf_counter() - t0) / n * 1e3)
+    return best
 
 
 def bench_forward(n: int) -> dict:
@@ -77,13 +113,14 @@ def main() -> None:
     results = {}
     if not args.skip_training:
         results.update(bench_training())
+    results.update(bench_batch(100))
     results.update(bench_forward(args.steps))
     results.update(bench_steps(5))
     for k, v in results.items():
         print(f"{k:24s} {v:10.3f}" if isinstance(v, float) else f"{k:24s} {v:10d}")
     if "train_total_s" in results:
-        print(f"training <= 60 s: {'yes' if results['train_total_s'] <= 60 else 'NO'} (with survey data generation), "
-              f"{'yes' if results['train_fit_s'] <= 60 else 'NO'} (training + calibration fit alone)")
+        print(f"training <= 60 s: {'yes' if results['train_total_s'] <= 60 else 'NO'} (survey data, fit and "
+              f"calibration), {'yes' if results['train_fit_s'] <= 60 else 'NO'} (the network fit alone)")
     print(f"network <= 2 ms per step: {'yes' if results['network_added_ms'] <= 2.0 else 'NO'}")
 
 
