@@ -99,9 +99,32 @@ def test_paper_clean_bounds_at_the_default_seed():
 
 
 @pytest.mark.xfail(strict=True, reason="a straight approach enters F <= ε about 5.2-6.3 km out; Table 1's 0.0131 "
-                   "(4.9 km) needs a longer, curved approach (docs/paper.md)")
+                   "(4.9 km) needs a path that bends in, which costs 2 steps here (approach = 'bend': 0.0046, "
+                   "384.5 km; docs/paper.md)")
 def test_paper_clean_deviation_bound():
     assert _run("attention-dr").deviation <= 0.0131
+
+
+def test_bend_heading_geometry():
+    from geomagnav.learning.navigators import bend_heading
+
+    # leg due north, destination 100 km ahead, via point 10 km back and 10·tan 20° km east
+    assert bend_heading((100.0, 0.0), 0.0, 10.0, 20.0, 1.0) == pytest.approx(math.degrees(math.atan2(3.64, 90.0)), abs=0.01)
+    assert bend_heading((100.0, 0.0), 0.0, 10.0, 20.0, -1.0) == pytest.approx(360.0 - 2.316, abs=0.01)
+    # at the via point the destination lies 20° off the leg line: the final leg enters at that angle
+    via = (10.0, -10.0 * math.tan(math.radians(20.0)))  # destination seen from the via point
+    assert math.degrees(math.atan2(-via[1], via[0])) == pytest.approx(20.0)
+    assert bend_heading((50.0, 50.0), 45.0, 0.0, 20.0, 1.0) == pytest.approx(45.0)  # no via offset: the bearing
+
+
+def test_bent_approach_stops_closer_at_a_cost_in_distance():
+    straight, bent = _run("attention-dr"), _run("attention-dr", approach="bend")
+    assert bent.reached and bent.deviation < 0.5 * straight.deviation
+    assert straight.distance_km < bent.distance_km < straight.distance_km + 10.0
+    t = bent.trajectory
+    flagged = np.isfinite(t["diag_bend"])
+    assert flagged.any() and not flagged[-3:].any()  # bent on the way in, straight at the end
+    assert "diag_bend" not in straight.trajectory
 
 
 def test_gate_drops_inside_the_anomaly():

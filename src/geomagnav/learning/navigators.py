@@ -113,6 +113,12 @@ class LearnedParams(NavigatorParams):
     probes : ``"north-east"`` flies Algorithm 1's θ1 = 0, θ2 = 90; ``"straddle"`` flies
         θ̄_0 ∓ ``probe_spread_deg``, around the network's first prediction, so the probes that
         give J also make way (needs a model trained with ``pad``).
+    approach : ``"straight"`` steers the fused heading to the end; ``"bend"`` enters the stopping
+        set F ≤ ε (eq 10) at ``approach_angle_deg`` to the leg line instead of along it: from
+        3x to go along the leg, while θ' is trusted (η = 1), it steers to a via point x =
+        ``approach_radii`` stopping radii back from the destination along the leg and
+        x·tan(angle) to the side the vehicle is on, then to the destination (positions from
+        eq 7's step Δ; see `bend_heading`).
     """
 
     model: str | None = None
@@ -125,6 +131,9 @@ class LearnedParams(NavigatorParams):
     fixed_eta: float | None = Field(default=None, ge=0, le=1)
     probes: Literal["north-east", "straddle"] = "straddle"
     probe_spread_deg: float = Field(default=45.0, gt=0, lt=90)
+    approach: Literal["straight", "bend"] = "straight"
+    approach_angle_deg: float = Field(default=20.0, gt=0, lt=90)
+    approach_radii: float = Field(default=2.0, gt=0)
 
 
 class _Learned(Navigator):
@@ -155,6 +164,7 @@ class _Learned(Navigator):
 
     def reset(self, destination: Destination, first_observation: Observation) -> None:
         self.estimator.reset(destination)
+        self.bend = _Bend(destination, self.params) if self.params.approach == "bend" else None
         self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature)
         self.x0 = self.features(first_observation)
         self.xs: deque = deque(maxlen=self.T)
@@ -210,7 +220,71 @@ class _Learned(Navigator):
             eta = anomaly_weight(error, self.error_model, diag.get("togo_km", math.nan))  # eq 34
         theta = fuse_headings(theta_c, theta_p, eta)  # eq 35
         diag.update({"theta_calc": theta_c, "theta_pred": theta_p, "error": error, "eta": eta})
+        if self.bend is not None:
+            theta = self.bend(theta, self.estimator.delta, eta >= 1.0, observation.last_distance_m, diag)
         return Command(theta, diagnostics=diag)
+
+
+def bend_heading(delta_ne, leg_deg: float, via_km: float, angle_deg: float, side: float) -> float:
+    """Heading (deg) from the vehicle to the via point of a bent approach.
+
+    With Δ = (north, east) km the vehicle → destination displacement, û the unit leg direction
+    (bearing ``leg_deg``) and n̂ = û turned 90° clockwise, the via point lies x = ``via_km`` back
+    along the leg from the destination and h = x·tan(``angle_deg``) to the ``side`` (±1) of the leg
+    line: the vehicle steers Δ − x·û + side·h·n̂, and from the via point on the final leg meets
+    the leg line at ``angle_deg``.
+    """
+    b = math.radians(leg_deg)
+    u = np.array([math.cos(b), math.sin(b)])
+    n = np.array([-math.sin(b), math.cos(b)])
+    v = np.asarray(delta_ne, float) - via_km * u + side * via_km * math.tan(math.radians(angle_deg)) * n
+    return math.degrees(math.atan2(v[1], v[0])) % 360.0
+
+
+class _Bend:
+    """State of one leg's bent approach (``LearnedParams.approach = "bend"``).
+
+    The stopping set F ≤ ε is elongated along the leg: eq 8 scales each component by its change
+    over the leg, so along the leg all F_i fall alike and the set reaches r = ε·L out (√ε·L for
+    the ``mse`` measure), while across it the components that barely change over the leg grow
+    fast (paper-clean: 8.2 km along, 1.2 km across; docs/paper.md). A straight approach stops
+    near r; entering at an angle stops closer. The leg direction and length L are eq 7's first
+    step Δ after the probes. The bend starts at 3x to go (where eq 7's linear model is good)
+    and ends at the via point (within 1.5 moves of it) or x to go.
+    """
+
+    def __init__(self, destination: Destination, params: LearnedParams):
+        self.eps = destination.epsilon if destination.measure == "rms" else math.sqrt(destination.epsilon)
+        self.angle, self.radii = params.approach_angle_deg, params.approach_radii
+        self.leg_deg = self.via_km = self.side = None
+        self.done = False
+
+    def __call__(self, theta: float, delta_m, trusted: bool, step_m: float, diag: dict) -> float:
+        if self.done or delta_m is None or not trusted:  # Δ is only trusted where θ' is (η = 1)
+            return theta
+        d = np.asarray(delta_m, float) / 1000.0
+        if self.leg_deg is None:
+            self.leg_deg = math.degrees(math.atan2(d[1], d[0])) % 360.0
+            self.via_km = self.radii * self.eps * float(np.hypot(*d))
+        b = math.radians(self.leg_deg)
+        along = d[0] * math.cos(b) + d[1] * math.sin(b)
+        if along <= self.via_km or (self.side is not None and self._to_via_km(d, b) <= 1.5e-3 * step_m):
+            self.done = True
+            return theta
+        if along > 3.0 * self.via_km:
+            return theta
+        if self.side is None:
+            across = -d[0] * math.sin(b) + d[1] * math.cos(b)
+            self.side = -1.0 if across > 0 else 1.0  # the vehicle's own side of the leg line
+        diag["bend"] = 1.0
+        return bend_heading(d, self.leg_deg, self.via_km, self.angle, self.side)
+
+    def _to_via_km(self, d: np.ndarray, b: float) -> float:
+        """Distance from the vehicle to the via point, km."""
+        u = np.array([math.cos(b), math.sin(b)])
+        n = np.array([-math.sin(b), math.cos(b)])
+        h = self.via_km * math.tan(math.radians(self.angle))
+        return float(np.hypot(*(d - self.via_km * u + self.side * h * n)))
 
 
 @register("attention-dr")

@@ -144,7 +144,8 @@ class GradientHeadingEstimator:
     (Algorithm 1's θ1 = 0, θ2 = 90) until J is known, then θ' of eq 7. After a dropout the
     current signature is predicted from the last finite reading by J (dead reckoning in field
     space). Attributes after `update`: ``theta`` (last heading), ``probing`` (bool),
-    ``jacobian`` (J or None).
+    ``jacobian`` (J or None), ``delta`` (eq 7's step Δ = (north, east) in metres to the
+    destination's signature under the linear model, or None while probing).
 
     Parameters
     ----------
@@ -162,6 +163,7 @@ class GradientHeadingEstimator:
         self.probe_headings = tuple(float(h) for h in probe_headings)
         self.keep_jacobian = keep_jacobian
         self.theta = math.nan
+        self.delta: tuple[float, float] | None = None
         self.probing = True
         self._probes = 0
 
@@ -178,6 +180,7 @@ class GradientHeadingEstimator:
         self._probes = 0
         self.probing = self.jac.J is None
         self.theta = math.nan
+        self.delta = None
 
     def learn(self, obs: Observation) -> float | None:
         """Learn J from ``obs``; the next probe heading while J is unknown, else None."""
@@ -206,6 +209,7 @@ class GradientHeadingEstimator:
         current = s if np.all(np.isfinite(s)) else self.jac.predict(obs.dr_north_m, obs.dr_east_m)
         error = self.jac._diff(current, self.target)
         dn, de = newton_direction(J, error, self.weights)  # eq 7
+        self.delta = (dn, de)
         if dn != 0.0 or de != 0.0:
             self.theta = bearing_deg(dn, de)
         elif not math.isfinite(self.theta):
