@@ -234,11 +234,16 @@ def bend_heading(delta_ne, leg_deg: float, via_km: float, angle_deg: float, side
     line: the vehicle steers Δ − x·û + side·h·n̂, and from the via point on the final leg meets
     the leg line at ``angle_deg``.
     """
+    v = _to_via(delta_ne, leg_deg, via_km, angle_deg, side)
+    return math.degrees(math.atan2(v[1], v[0])) % 360.0
+
+
+def _to_via(delta_ne, leg_deg: float, via_km: float, angle_deg: float, side: float) -> np.ndarray:
+    """The (north, east) vector from the vehicle to the via point of `bend_heading`, km."""
     b = math.radians(leg_deg)
     u = np.array([math.cos(b), math.sin(b)])
     n = np.array([-math.sin(b), math.cos(b)])
-    v = np.asarray(delta_ne, float) - via_km * u + side * via_km * math.tan(math.radians(angle_deg)) * n
-    return math.degrees(math.atan2(v[1], v[0])) % 360.0
+    return np.asarray(delta_ne, float) - via_km * u + side * via_km * math.tan(math.radians(angle_deg)) * n
 
 
 class _Bend:
@@ -268,7 +273,8 @@ class _Bend:
             self.via_km = self.radii * self.eps * float(np.hypot(*d))
         b = math.radians(self.leg_deg)
         along = d[0] * math.cos(b) + d[1] * math.sin(b)
-        if along <= self.via_km or (self.side is not None and self._to_via_km(d, b) <= 1.5e-3 * step_m):
+        if along <= self.via_km or (self.side is not None and np.hypot(
+                *_to_via(d, self.leg_deg, self.via_km, self.angle, self.side)) <= 1.5e-3 * step_m):
             self.done = True
             return theta
         if along > 3.0 * self.via_km:
@@ -278,13 +284,6 @@ class _Bend:
             self.side = -1.0 if across > 0 else 1.0  # the vehicle's own side of the leg line
         diag["bend"] = 1.0
         return bend_heading(d, self.leg_deg, self.via_km, self.angle, self.side)
-
-    def _to_via_km(self, d: np.ndarray, b: float) -> float:
-        """Distance from the vehicle to the via point, km."""
-        u = np.array([math.cos(b), math.sin(b)])
-        n = np.array([-math.sin(b), math.cos(b)])
-        h = self.via_km * math.tan(math.radians(self.angle))
-        return float(np.hypot(*(d - self.via_km * u + self.side * h * n)))
 
 
 @register("attention-dr")
