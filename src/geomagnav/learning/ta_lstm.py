@@ -236,10 +236,7 @@ class TALSTM(nn.Module):
                 b_t = beta[:, t]
                 dbeta = torch.bmm(he, dgc.unsqueeze(-1)).squeeze(-1)
                 dl = b_t * (dbeta - (b_t * dbeta).sum(1, keepdim=True))  # softmax, eq 27
-                dpre = dl.unsqueeze(-1) * dqd[t]                          # tanh, eq 26
-                d_ud += dpre
-                dz = dpre.sum(1)
-                d_hc = torch.addmm(d_hc, dz, self.W_d.weight)
+                dz, d_hc = _score_backward(dl, dqd[t], d_ud, d_hc, self.W_d.weight)  # eq 26
                 d_l.append(dl)
                 d_z.append(dz)
         dG_all, dyfc_all = rev(d_gates), rev(d_yfc)
@@ -274,10 +271,7 @@ class TALSTM(nn.Module):
                 a = alpha[:, k]
                 ds = d_scales[:, k] + (dG * wxk[k]).sum(1)
                 de = (T * ds * a[:, k]).unsqueeze(1) * (eye[k] - a)  # ∂s_k/∂e_j = T a_k (δ_jk - a_j), eq 24-25
-                dpre = de.unsqueeze(-1) * dq[k]                      # tanh, eq 23
-                d_ux += dpre
-                dz = dpre.sum(1)
-                d_hc = torch.addmm(d_hc, dz, self.W_e.weight)
+                dz, d_hc = _score_backward(de, dq[k], d_ux, d_hc, self.W_e.weight)  # eq 23
                 d_e.append(de)
                 d_z.append(dz)
         dG_all = rev(d_gates)
@@ -320,6 +314,16 @@ def _lstm_pointwise_backward(dh, dc, saved) -> tuple[torch.Tensor, torch.Tensor]
     f, o_dtanh, factors = saved
     dc = torch.addcmul(dc, dh, o_dtanh)
     return torch.cat((dc, dc, dc, dh), 1).mul_(factors), dc * f
+
+
+def _score_backward(d_score, factor, d_keys, d_hc, W) -> tuple[torch.Tensor, torch.Tensor]:
+    """Reverse of the attention scores s_j = V·tanh(W·[h, c] + key_j) (eq 23, 26) given ∂/∂s
+    (B, T) and ``factor`` = V ⊙ (1 - tanh²) (B, T, H): adds ∂/∂key_j to ``d_keys`` in place and
+    returns (∂/∂(W·[h, c]), ``d_hc`` + its share through W)."""
+    d_pre = d_score.unsqueeze(-1) * factor
+    d_keys += d_pre
+    dz = d_pre.sum(1)
+    return dz, torch.addmm(d_hc, dz, W)
 
 
 def _outer_sum(d: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
