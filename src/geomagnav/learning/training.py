@@ -81,10 +81,9 @@ def generate_legs(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = 
     try:
         if workers > 1:
             import multiprocessing as mp
-            from concurrent.futures import ProcessPoolExecutor
 
-            with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
-                flown = pool.map(_fly_survey_leg, range(len(plans)), chunksize=8)
+            with mp.get_context("fork").Pool(workers, _quiet_worker) as pool:  # leaving terminates the workers
+                flown = pool.imap(_fly_survey_leg, range(len(plans)), chunksize=8)
                 return list(tqdm(flown, total=len(plans), desc="survey missions", disable=not progress, leave=False))
         return [_fly_survey_leg(i) for i in tqdm(range(len(plans)), desc="survey missions", disable=not progress,
                                                   leave=False)]
@@ -103,6 +102,13 @@ def _survey_workers(requested: int | None) -> int:
     if "fork" not in mp.get_all_start_methods():
         return 1
     return requested or max(1, os.cpu_count() or 1)
+
+
+def _quiet_worker() -> None:
+    """Workers ignore Ctrl-C: the parent sees it and terminates the pool."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _fly_survey_leg(i: int) -> LegRecords:
