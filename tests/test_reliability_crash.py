@@ -63,6 +63,30 @@ def test_killed_training_is_never_read_as_complete_and_a_rerun_equals_an_uninter
     load_model(killed_dir)
 
 
+@pytest.mark.parametrize("target", ["group", "parent"])
+def test_ctrl_c_during_the_survey_stops_training_and_its_workers(tmp_path, target):
+    """SIGINT to the process group (Ctrl-C in a terminal) or to the command alone (kill -INT)."""
+    import os
+
+    config = tmp_path / "many.toml"
+    config.write_text("[data]\nn_missions = 3000\n")  # a survey of many seconds
+    proc = subprocess.Popen([str(SCRIPT), "train", "--config", str(config), "--out", str(tmp_path / "m"),
+                             "--no-ablation", "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    time.sleep(2.0)
+    if target == "group":
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 130, err.decode()
+    assert "Traceback" not in err.decode()
+    assert not (tmp_path / "m").exists() or not any((tmp_path / "m").iterdir())
+    time.sleep(0.5)
+    with pytest.raises(ProcessLookupError):
+        os.killpg(proc.pid, 0)  # no worker outlives the command
+
+
 class _Killed(BaseException):
     pass
 
