@@ -190,8 +190,9 @@ class TALSTM(nn.Module):
 
         The same math as ``masked_mse(self(x, y).unit, target, mask).backward()`` (tested equal),
         in fewer, larger tensor operations: the weight gradients are summed over the T steps in
-        one product each, where autograd records and replays several small ones per step. Returns
-        the (detached) loss.
+        one product each, where autograd records and replays several small ones per step. Each
+        ``.grad`` is replaced, not accumulated (call ``zero_grad`` before mixing in autograd).
+        Returns the (detached) loss.
         """
         with torch.inference_mode():
             tape: dict = {}
