@@ -25,6 +25,9 @@ Output (eq 31): Ȳ_{n+1} = V_y^T (W_y [h^d_T, c^d_T] + b_w) + b_y, 2T numbers re
 displacement (east, north) to the destination (``target = "displacement"``), their direction is the
 heading and their length the distance to go, so eq 32 weighs a heading error by the position error
 it makes.
+
+Training takes eq 32's gradient from `TALSTM.backprop`, the reverse pass of the loops above
+written out by hand (tested equal to autograd); `forward` is the autograd reference.
 """
 
 from __future__ import annotations
