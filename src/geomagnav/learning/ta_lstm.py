@@ -201,12 +201,9 @@ class TALSTM(nn.Module):
             tape: dict = {}
             out = self._run(x, y, tape).unit
             B, T, F = x.shape
-            H = self.hidden
-            m = mask.unsqueeze(-1).to(out.dtype)
-            denom = torch.clamp(2.0 * m.sum(), min=1.0)
-            diff = m * (out - torch.nan_to_num(target))
+            diff, denom = _masked_residual(out, target, mask)
             loss = torch.sum(diff * diff) / denom
-            grads = self._backprop(tape, x, y, (2.0 / denom) * diff.reshape(B, 2 * T), B, T, H)
+            grads = self._backprop(tape, x, y, (2.0 / denom) * diff.reshape(B, 2 * T), B, T, self.hidden)
         for name, p in self.named_parameters():
             p.grad = grads[name]
         return loss
@@ -345,8 +342,14 @@ def mse_loss(pred_unit: torch.Tensor, target_deg: torch.Tensor) -> torch.Tensor:
 
 def masked_mse(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     """Eq 32 over the (B, T, 2) vectors whose (B, T) ``mask`` is True."""
+    diff, denom = _masked_residual(pred, target, mask)
+    return torch.sum(diff * diff) / denom
+
+
+def _masked_residual(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(mask · (pred - target), the number of masked-in values): eq 32 is Σ residual² / count."""
     m = mask.unsqueeze(-1).to(pred.dtype)
-    return torch.sum(m * (pred - torch.nan_to_num(target)) ** 2) / torch.clamp(2.0 * m.sum(), min=1.0)
+    return m * (pred - torch.nan_to_num(target)), torch.clamp(2.0 * m.sum(), min=1.0)
 
 
 def wrapped_error_deg(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
