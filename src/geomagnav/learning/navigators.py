@@ -30,7 +30,7 @@ from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window
 from geomagnav.learning.data import FeatureBuilder
 from geomagnav.navigators.base import Navigator, NavigatorParams, register
 from geomagnav.navigators.gradient import GradientHeadingEstimator
-from geomagnav.sim.angles import circular_mean_deg
+from geomagnav.sim.angles import bearing_deg, circular_mean_deg
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
 __all__ = ["LearnedParams", "AttentionDR", "TALSTMOnly", "LSTMNoAttention", "MLEGate", "Predictor", "load_predictor"]
@@ -234,15 +234,17 @@ def bend_heading(delta_ne, leg_deg: float, via_km: float, angle_deg: float, side
     line: the vehicle steers Δ − x·û + side·h·n̂, and from the via point on the final leg meets
     the leg line at ``angle_deg``.
     """
-    v = _to_via(delta_ne, leg_deg, via_km, angle_deg, side)
-    return math.degrees(math.atan2(v[1], v[0])) % 360.0
+    return bearing_deg(*_to_via(delta_ne, *_leg_basis(leg_deg), via_km, angle_deg, side))
 
 
-def _to_via(delta_ne, leg_deg: float, via_km: float, angle_deg: float, side: float) -> np.ndarray:
-    """The (north, east) vector from the vehicle to the via point of `bend_heading`, km."""
+def _leg_basis(leg_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """(û, n̂): the unit leg direction of bearing ``leg_deg`` and it turned 90° clockwise, (north, east)."""
     b = math.radians(leg_deg)
-    u = np.array([math.cos(b), math.sin(b)])
-    n = np.array([-math.sin(b), math.cos(b)])
+    return np.array([math.cos(b), math.sin(b)]), np.array([-math.sin(b), math.cos(b)])
+
+
+def _to_via(delta_ne, u: np.ndarray, n: np.ndarray, via_km: float, angle_deg: float, side: float) -> np.ndarray:
+    """The (north, east) vector from the vehicle to the via point of `bend_heading`, km."""
     return np.asarray(delta_ne, float) - via_km * u + side * via_km * math.tan(math.radians(angle_deg)) * n
 
 
@@ -269,21 +271,20 @@ class _Bend:
             return theta
         d = np.asarray(delta_m, float) / 1000.0
         if self.leg_deg is None:
-            self.leg_deg = math.degrees(math.atan2(d[1], d[0])) % 360.0
+            self.leg_deg = bearing_deg(*d)
+            self.u, self.n = _leg_basis(self.leg_deg)
             self.via_km = self.radii * self.eps * float(np.hypot(*d))
-        b = math.radians(self.leg_deg)
-        along = d[0] * math.cos(b) + d[1] * math.sin(b)
+        along = float(d @ self.u)
         if along <= self.via_km or (self.side is not None and np.hypot(
-                *_to_via(d, self.leg_deg, self.via_km, self.angle, self.side)) <= 1.5e-3 * step_m):
+                *_to_via(d, self.u, self.n, self.via_km, self.angle, self.side)) <= 1.5e-3 * step_m):
             self.done = True
             return theta
         if along > 3.0 * self.via_km:
             return theta
         if self.side is None:
-            across = -d[0] * math.sin(b) + d[1] * math.cos(b)
-            self.side = -1.0 if across > 0 else 1.0  # the vehicle's own side of the leg line
+            self.side = -1.0 if d @ self.n > 0 else 1.0  # the vehicle's own side of the leg line
         diag["bend"] = 1.0
-        return bend_heading(d, self.leg_deg, self.via_km, self.angle, self.side)
+        return bearing_deg(*_to_via(d, self.u, self.n, self.via_km, self.angle, self.side))  # `bend_heading`
 
 
 @register("attention-dr")
