@@ -13,7 +13,6 @@ seed repeats, the §4.3 statistics (Markdown + CSV), the figures (PNG) and ``rep
 from __future__ import annotations
 
 import hashlib
-import os
 import sys
 import time
 from collections.abc import Sequence
@@ -146,7 +145,8 @@ def model_context(model_dir: str | None) -> str | None:
     return io.config_hash({p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in files})
 
 
-def _overrides(method: str, model_dir: str | None) -> tuple[tuple[str, Any], ...]:
+def model_overrides(method: str, model_dir: str | None) -> tuple[tuple[str, Any], ...]:
+    """The scenario override that points a learned navigator at ``model_dir`` (none otherwise)."""
     return ((f"methods.{method}.model", model_dir),) if method in LEARNED and model_dir else ()
 
 
@@ -162,7 +162,7 @@ def plan(runs: int, model_dir: str | None, methods: Sequence[str], seeds: int = 
 
     def task(scenario: str, method: str, seed: int, runner: str | None = None) -> Task:
         learned = method in LEARNED
-        return Task(scenario, method, seed, _overrides(method, model_dir), runner=runner,
+        return Task(scenario, method, seed, model_overrides(method, model_dir), runner=runner,
                     context=ctx if learned else None)
 
     tables = [task(sc, m, default_seed[sc], TRAJECTORY_RUNNER)
@@ -363,15 +363,15 @@ def reproduce(out: str | Path = "results", runs: int = 50, *, seeds: int = 10,
     """Run the reproduction into ``out`` (see the module docstring); returns what it wrote."""
     if runs < 2:
         raise ConfigError(f"--runs must be >= 2 for a confidence interval, got {runs}")
-    check_backend(backend, scheduler, workers)
+    if seeds < 0:
+        raise ConfigError(f"--seeds must be >= 0, got {seeds}")
+    cores = check_backend(backend, scheduler, workers)
     t0 = time.perf_counter()
     root = io.output_dir(out)
-    model_dir, model_how = ensure_model(root, model, retrain, workers or os.cpu_count() or 1)
+    model_dir, model_how = ensure_model(root, model, retrain, cores)
     t_model = time.perf_counter()
     registered = set(registered_navigators())
     methods = [m for m in (*PAPER_METHODS, *(EXTRA_METHODS if extras else ())) if m in registered]
-    if seeds < 0:
-        raise ConfigError(f"--seeds must be >= 0, got {seeds}")
     tasks = plan(runs, model_dir, methods, seeds)
     everything = tasks["stats"] + tasks["seeds"] + tasks["tables"] + tasks["multi_figure"]
     results, resumed = run_tasks(everything, root, backend=backend, workers=workers,

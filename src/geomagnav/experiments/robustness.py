@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -185,7 +184,7 @@ def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
                    scheduler: str | None = None, control: bool = True) -> tuple[Table, Path]:
     """Write the missions, fly every method on each (and, with ``control``, on the same missions
     without their anomalies), and write the table and the figure."""
-    from geomagnav.experiments.reproduce import (LEARNED, ensure_model, model_context,
+    from geomagnav.experiments.reproduce import (LEARNED, ensure_model, model_context, model_overrides,
                                                  registered_navigators, straight_line_km)
 
     if missions < 1:
@@ -193,11 +192,11 @@ def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
     unknown = [m for m in methods if m not in registered_navigators()]
     if unknown:
         raise InputError(f"unknown method {unknown[0]!r}; available: {', '.join(registered_navigators())}")
-    check_backend(backend, scheduler, workers)
+    cores = check_backend(backend, scheduler, workers)
     root = io.output_dir(out)
     model_dir = None
     if any(m in LEARNED for m in methods):
-        model_dir, _ = ensure_model(root, None, False, workers or os.cpu_count() or 1)
+        model_dir, _ = ensure_model(root, None, False, cores)
     docs = [random_mission(i, seed) for i in range(missions)]
     variants = {"": docs}
     if control:
@@ -207,8 +206,7 @@ def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
     for suffix, group in variants.items():
         files = [resolve_mission(str(io.atomic_write_text(
             io.safe_path(root, f"missions/{d['name']}.toml"), scenario_toml(d))), None) for d in group]
-        tasks[suffix] = {m: [Task(path, m, seed + i,
-                                  ((f"methods.{m}.model", model_dir),) if m in LEARNED and model_dir else (),
+        tasks[suffix] = {m: [Task(path, m, seed + i, model_overrides(m, model_dir),
                                   scenario_sha256=sha, context=ctx if m in LEARNED else None)
                              for i, (path, sha) in enumerate(files)] for m in methods}
     straight = [straight_line_km(t.scenario) for t in tasks[""][methods[0]]]
