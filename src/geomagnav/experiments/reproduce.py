@@ -67,41 +67,40 @@ def run_with_trajectory(task: dict[str, Any]) -> dict[str, Any]:
 # --------------------------------------------------------------------------- model
 
 
-def train_network(stem: str, out: str) -> float:
+def train_network(stem: str, out: str, legs: list) -> float:
     """Train one network of the paper's config (``stem``: ``model`` or the no-attention
-    ablation's) and save it in ``out``; returns the training seconds. A worker entry point."""
+    ablation's) on the survey ``legs`` and save it in ``out``; returns the training seconds. A
+    worker entry point."""
     from geomagnav.experiments.scenario import load_scenario
     from geomagnav.learning.config import load_training_config
     from geomagnav.learning.io import save_model
-    from geomagnav.learning.navigators import NO_ATTENTION_STEM
-    from geomagnav.learning.training import train
+    from geomagnav.learning.training import network_configs, train
 
-    cfg = load_training_config(None)
-    if stem == NO_ATTENTION_STEM:
-        cfg = cfg.model_copy(update={"attention": False})
-    result = train(cfg, load_scenario(cfg.data.base_scenario).spec, progress=False)
+    cfg = network_configs(load_training_config(None))[stem]
+    result = train(cfg, load_scenario(cfg.data.base_scenario).spec, progress=False, legs=legs)
     save_model(out, result.model, result.meta, stem=stem)
     return result.seconds
 
 
 def train_networks(out: Path, workers: int) -> None:
-    """Both networks (attention-dr's and lstm-no-attention's), one per core when there are two.
-
-    Each training is deterministic and regenerates the same survey data from the config's seed,
-    so the files equal those of ``geomagnav train``.
-    """
+    """Both networks (attention-dr's and lstm-no-attention's) on one set of survey legs, one
+    network per core when there are two; the files equal those of ``geomagnav train``."""
     import multiprocessing as mp
 
-    from geomagnav.learning.navigators import NO_ATTENTION_STEM
+    from geomagnav.experiments.scenario import load_scenario
+    from geomagnav.learning.config import load_training_config
+    from geomagnav.learning.training import generate_legs, network_configs
 
-    stems = ("model", NO_ATTENTION_STEM)
+    cfg = load_training_config(None)
+    legs = generate_legs(cfg, load_scenario(cfg.data.base_scenario).spec, workers=workers)
+    stems = list(network_configs(cfg))
     if workers < 2:
         for stem in stems:
-            train_network(stem, str(out))
+            train_network(stem, str(out), legs)
         return
     with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn"),
                              initializer=init_worker) as pool:
-        list(pool.map(train_network, stems, [str(out)] * len(stems)))
+        list(pool.map(train_network, stems, [str(out)] * len(stems), [legs] * len(stems)))
 
 
 def ensure_model(out: Path, model: Path | None, retrain: bool, workers: int

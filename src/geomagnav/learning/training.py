@@ -25,7 +25,7 @@ from geomagnav.sim.mission import MissionSpec, mission_generators, run_mission
 from geomagnav.sim.observation import Destination
 
 __all__ = ["TrainResult", "generate_legs", "train", "set_determinism", "fit_calibrations",
-           "train_and_save"]
+           "network_configs", "train_and_save"]
 
 
 @dataclass(frozen=True)
@@ -330,22 +330,29 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     return TrainResult(model, meta, history, seconds, timings)
 
 
+def network_configs(cfg: TrainingConfig, ablation: bool = True) -> dict[str, TrainingConfig]:
+    """Model-file stem → training config: ``model`` (``cfg``) and, with ``ablation``, the same
+    network with uniform attention (the lstm-no-attention ablation's stem)."""
+    from geomagnav.learning.navigators import NO_ATTENTION_STEM
+
+    runs = {"model": cfg}
+    if ablation:
+        runs[NO_ATTENTION_STEM] = cfg.model_copy(update={"attention": False})
+    return runs
+
+
 def train_and_save(cfg: TrainingConfig, base_spec: MissionSpec, out, ablation: bool = True, progress: bool = True,
                    workers: int | None = None) -> dict[str, TrainResult]:
     """Train the TA-LSTM (stem ``model``) and, with ``ablation``, the same network with uniform
     attention (stem ``model-no-attention``) on the same survey data; save both into ``out``.
     Each result's timings count the shared survey legs (``workers`` processes fly them)."""
     from geomagnav.learning.io import save_model
-    from geomagnav.learning.navigators import NO_ATTENTION_STEM
 
     t0 = time.perf_counter()
     legs = generate_legs(cfg, base_spec, progress, workers)
     t_data = time.perf_counter() - t0
-    runs = {"model": cfg}
-    if ablation:
-        runs[NO_ATTENTION_STEM] = cfg.model_copy(update={"attention": False})
     results = {}
-    for stem, c in runs.items():
+    for stem, c in network_configs(cfg, ablation).items():
         r = train(c, base_spec, progress=progress, legs=legs)
         timings = {**r.timings, "survey_data": t_data, "total": r.timings["total"] + t_data}
         results[stem] = r = replace(r, seconds=timings["total"], timings=timings)
