@@ -26,9 +26,10 @@ SCRIPT = Path(sys.executable).parent / "geomagnav"
 TINY = "epochs = 2\ncalibration_legs = 2\n[data]\nn_missions = 12\nmax_steps = 60\n"
 
 
-def _train(config: Path, out: Path) -> subprocess.Popen:
+def _train(config: Path, out: Path, *options: str, **popen) -> subprocess.Popen:
     return subprocess.Popen([str(SCRIPT), "train", "--config", str(config), "--out", str(out),
-                             "--no-ablation", "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                             "--no-ablation", "--json", *options], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            **popen)
 
 
 def _files(directory: Path) -> tuple[bytes, bytes]:
@@ -70,9 +71,7 @@ def test_ctrl_c_during_the_survey_stops_training_and_its_workers(tmp_path, targe
 
     config = tmp_path / "many.toml"
     config.write_text("[data]\nn_missions = 3000\n")  # a survey of many seconds
-    proc = subprocess.Popen([str(SCRIPT), "train", "--config", str(config), "--out", str(tmp_path / "m"),
-                             "--no-ablation", "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
+    proc = _train(config, tmp_path / "m", "--workers", "2", start_new_session=True)
     time.sleep(2.0)
     if target == "group":
         os.killpg(proc.pid, signal.SIGINT)
