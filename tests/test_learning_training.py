@@ -32,6 +32,29 @@ def test_survey_legs_do_not_depend_on_the_worker_count():
     assert data_hash(generate_legs(TINY, base_spec(), workers=3)) == data_hash(serial)
 
 
+def test_networks_trained_side_by_side_equal_those_trained_one_after_the_other(tmp_path):
+    from geomagnav.learning.io import model_files
+    from geomagnav.learning.training import train_and_save
+
+    cfg = TINY.model_copy(update={"epochs": 1})
+    serial = train_and_save(cfg, base_spec(), tmp_path / "serial", progress=False, workers=1)
+    parallel = train_and_save(cfg, base_spec(), tmp_path / "parallel", progress=False, workers=2)
+    assert list(parallel) == list(serial) == ["model", "model-no-attention"]
+    for stem in serial:
+        files = [model_files(tmp_path / d, stem=stem) for d in ("serial", "parallel")]
+        assert [f.read_bytes() for f in files[0]] == [f.read_bytes() for f in files[1]], stem
+        assert parallel[stem].history == serial[stem].history
+
+
+def test_a_failing_worker_stops_training_with_its_error(tmp_path):
+    from geomagnav.errors import ConfigError
+    from geomagnav.learning.training import train_and_save
+
+    cfg = TINY.model_copy(update={"epochs": 1, "window": 100, "calibration_legs": 2})  # longer than every leg
+    with pytest.raises(ConfigError, match="shorter than the window of 100 steps"):
+        train_and_save(cfg, base_spec(), tmp_path / "m", progress=False, workers=2)
+
+
 def test_training_reports_split_and_calibration():
     r = tiny_result()
     m = r.meta.metrics

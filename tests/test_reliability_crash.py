@@ -86,6 +86,46 @@ def test_ctrl_c_during_the_survey_stops_training_and_its_workers(tmp_path, targe
         os.killpg(proc.pid, 0)  # no worker outlives the command
 
 
+def _live_processes(group: int) -> list[int]:
+    """Pids of the process group's members that still run (zombies, awaiting their reaper, do not)."""
+    live = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == group and fields[0] != "Z":
+            live.append(int(stat.parent.name))
+    return live
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+@pytest.mark.parametrize("target", ["group", "parent"])
+def test_ctrl_c_while_the_networks_train_side_by_side_stops_every_worker(tmp_path, target):
+    import os
+
+    config = tmp_path / "long.toml"
+    config.write_text("epochs = 400\ncalibration_legs = 2\n[data]\nn_missions = 40\nmax_steps = 60\n")
+    proc = subprocess.Popen([str(SCRIPT), "train", "--config", str(config), "--out", str(tmp_path / "m"),
+                             "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    time.sleep(8.0)  # the survey takes < 1 s; the two workers are training by now
+    assert len(_live_processes(proc.pid)) >= 3  # the command and its two training workers
+    if target == "group":
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=20)
+    text = err.decode()
+    assert proc.returncode == 130, text
+    assert "training 2 networks" in text  # interrupted while training, not in the survey
+    assert "Traceback" not in text and "leaked" not in text
+    deadline = time.monotonic() + 5.0
+    while _live_processes(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _live_processes(proc.pid)  # no worker outlives the command
+
+
 class _Killed(BaseException):
     pass
 

@@ -16,7 +16,6 @@ import hashlib
 import sys
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Optional
@@ -28,7 +27,7 @@ from geomagnav.errors import ConfigError, ModelFileError
 from geomagnav.experiments import io
 from geomagnav.experiments.report import Figure, write_report
 from geomagnav.experiments.stats import as_float, summarize
-from geomagnav.experiments.sweep import Task, check_backend, init_worker, run_tasks
+from geomagnav.experiments.sweep import Task, check_backend, run_tasks
 from geomagnav.experiments.tables import (MULTI_METRICS, TABLE_TITLES, Table, multi_table,
                                           paper_table, seed_table)
 
@@ -67,47 +66,14 @@ def run_with_trajectory(task: dict[str, Any]) -> dict[str, Any]:
 # --------------------------------------------------------------------------- model
 
 
-def train_network(stem: str, out: str, legs: list) -> float:
-    """Train one network of the paper's config (``stem``: ``model`` or the no-attention
-    ablation's) on the survey ``legs`` and save it in ``out``; returns the training seconds. A
-    worker entry point."""
-    from geomagnav.experiments.scenario import load_scenario
-    from geomagnav.learning.config import load_training_config
-    from geomagnav.learning.io import save_model
-    from geomagnav.learning.training import network_configs, train
-
-    cfg = network_configs(load_training_config(None))[stem]
-    result = train(cfg, load_scenario(cfg.data.base_scenario).spec, progress=False, legs=legs)
-    save_model(out, result.model, result.meta, stem=stem)
-    return result.seconds
-
-
-def train_networks(out: Path, workers: int) -> None:
-    """Both networks (attention-dr's and lstm-no-attention's) on one set of survey legs, one
-    network per core when there are two; the files equal those of ``geomagnav train``."""
-    import multiprocessing as mp
-
-    from geomagnav.experiments.scenario import load_scenario
-    from geomagnav.learning.config import load_training_config
-    from geomagnav.learning.training import generate_legs, network_configs
-
-    cfg = load_training_config(None)
-    legs = generate_legs(cfg, load_scenario(cfg.data.base_scenario).spec, workers=workers)
-    stems = list(network_configs(cfg))
-    if workers < 2:
-        for stem in stems:
-            train_network(stem, str(out), legs)
-        return
-    with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn"),
-                             initializer=init_worker) as pool:
-        list(pool.map(train_network, stems, [str(out)] * len(stems), [legs] * len(stems)))
-
-
 def ensure_model(out: Path, model: Path | None, retrain: bool, workers: int
                  ) -> tuple[str | None, str]:
     """The model directory to use (None: the shipped default) and how it was obtained."""
+    from geomagnav.experiments.scenario import load_scenario
+    from geomagnav.learning.config import load_training_config
     from geomagnav.learning.io import load_model
     from geomagnav.learning.navigators import NO_ATTENTION_STEM
+    from geomagnav.learning.training import train_and_save
 
     def loads(directory: Path | None) -> bool:
         try:
@@ -129,7 +95,8 @@ def ensure_model(out: Path, model: Path | None, retrain: bool, workers: int
         return str(cache), f"cached: {cache}"
     t0 = time.perf_counter()
     print(f"training the TA-LSTM networks with the paper's config into {cache} ...", file=sys.stderr)
-    train_networks(cache, workers)
+    cfg = load_training_config(None)  # both networks, as `geomagnav train` trains them
+    train_and_save(cfg, load_scenario(cfg.data.base_scenario).spec, cache, progress=False, workers=workers)
     return str(cache), f"trained with the paper's config in {time.perf_counter() - t0:.1f} s -> {cache}"
 
 

@@ -9,7 +9,10 @@ drop → error model N(μ, σ²) of eq 33-34 fitted on the validation missions �
 from __future__ import annotations
 
 import math
+import os
+import pickle
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -164,12 +167,13 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
             nav = cls(cls.Params(fixed_eta=1.0, calibration_window=window), gens["navigator"], predictor=predictor)
             leg = replace(spec, start=a, waypoints=(b,), epsilon=spec.epsilon[:1])
             result = run_mission(leg, nav, generators=gens)
-            if result.reached or not reached_only:
+            if (result.reached or not reached_only) and "diag_error" in result.trajectory:  # absent: leg < T steps
                 errors.append(result.trajectory["diag_error"])
                 togo.append(result.trajectory.get("diag_togo_km", np.full(len(errors[-1]), np.nan)))
                 miss.append(_position_error_km(result.trajectory, leg.projection.forward(*b)))
         if not errors:
-            raise ConfigError("no calibration leg reached its destination with η = 1; cannot fit eq 33-34")
+            raise ConfigError("no calibration leg gave an eq 33 error (none reached its destination with η = 1, "
+                              f"or all were shorter than the window of {window} steps); cannot fit eq 33-34")
         banded = cls.use_network and np.isfinite(np.concatenate(togo)).any()
         bands = bands_km if banded else ()
         miss_km = np.concatenate(miss)
@@ -243,9 +247,10 @@ def _by_distance(err: np.ndarray, togo: np.ndarray, edges=(0.0, 25.0, 100.0, mat
 
 
 def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, legs: list[LegRecords] | None = None,
-          workers: int | None = None) -> TrainResult:
+          workers: int | None = None, on_epoch: Callable[[], None] | None = None) -> TrainResult:
     """Train a TA-LSTM with ``cfg`` on survey missions flown in ``base_spec``'s setting (its
-    vehicle, sensors, epoch, model and zone; anomalies removed). Same config → same weights."""
+    vehicle, sensors, epoch, model and zone; anomalies removed). Same config → same weights.
+    ``on_epoch`` is called after each epoch (progress reporting from a worker process)."""
     import torch
     from tqdm import tqdm
 
@@ -297,6 +302,8 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
         history.append({"epoch": epoch + 1, "train_loss": total / len(X), "val_loss": val_loss, "val_deg": val_deg,
                         "lr": opt.param_groups[0]["lr"]})
         bar.set_postfix(loss=f"{total / len(X):.4f}", val=f"{val_loss:.4f}")
+        if on_epoch is not None:
+            on_epoch()
     model.eval()
     t_fit = time.perf_counter()
     meta = ModelMeta(n_features=int(X.shape[-1]), window=T, hidden=cfg.hidden, attention=cfg.attention,
@@ -345,16 +352,107 @@ def train_and_save(cfg: TrainingConfig, base_spec: MissionSpec, out, ablation: b
                    workers: int | None = None) -> dict[str, TrainResult]:
     """Train the TA-LSTM (stem ``model``) and, with ``ablation``, the same network with uniform
     attention (stem ``model-no-attention``) on the same survey data; save both into ``out``.
-    Each result's timings count the shared survey legs (``workers`` processes fly them)."""
-    from geomagnav.learning.io import save_model
 
+    ``workers`` processes (None: one per CPU) fly the survey legs, then train the networks side
+    by side, one per process; the files are the same for any number of workers. Each result's
+    timings count the shared survey legs.
+    """
     t0 = time.perf_counter()
     legs = generate_legs(cfg, base_spec, progress, workers)
     t_data = time.perf_counter() - t0
-    results = {}
-    for stem, c in network_configs(cfg, ablation).items():
-        r = train(c, base_spec, progress=progress, legs=legs)
+    configs = network_configs(cfg, ablation)
+    n = min(workers or os.cpu_count() or 1, len(configs))
+    if n > 1:
+        results = _train_in_processes(configs, base_spec, legs, str(out), n, progress)
+    else:
+        results = {stem: _train_network(stem, c, base_spec, legs, str(out), progress) for stem, c in configs.items()}
+    for stem, r in results.items():
         timings = {**r.timings, "survey_data": t_data, "total": r.timings["total"] + t_data}
-        results[stem] = r = replace(r, seconds=timings["total"], timings=timings)
-        save_model(out, r.model, r.meta, stem=stem)
+        results[stem] = replace(r, seconds=timings["total"], timings=timings)
     return results
+
+
+def _train_network(stem: str, cfg: TrainingConfig, base_spec: MissionSpec, legs: list[LegRecords], out: str,
+                   progress: bool = False, on_epoch: Callable[[], None] | None = None) -> TrainResult:
+    """Train one network on the survey ``legs`` and save it as ``stem`` in ``out``."""
+    from geomagnav.learning.io import save_model
+
+    result = train(cfg, base_spec, progress=progress, legs=legs, on_epoch=on_epoch)
+    save_model(out, result.model, result.meta, stem=stem)
+    return result
+
+
+def _train_in_processes(configs: dict[str, TrainingConfig], base_spec: MissionSpec, legs: list[LegRecords],
+                        out: str, n: int, progress: bool) -> dict[str, TrainResult]:
+    """`_train_network` for each config, at most ``n`` spawned processes at a time (torch is not
+    fork-safe). Each worker gets its task and reports its epochs, then its result or error,
+    through its own pipe, so one progress bar covers every network. Workers are born ignoring
+    Ctrl-C; the parent sees it and kills them, as it does on any error."""
+    import multiprocessing as mp
+    import signal
+    from multiprocessing.connection import wait
+
+    from tqdm import tqdm
+
+    from geomagnav.learning.io import load_model
+
+    ctx = mp.get_context("spawn")
+    todo, running, results = list(configs.items()), {}, {}
+    try:
+        with tqdm(total=sum(c.epochs for c in configs.values()), desc=f"training {len(configs)} networks",
+                  disable=not progress, leave=False) as bar:
+            while todo or running:
+                while todo and len(running) < n:
+                    stem, c = todo.pop(0)
+                    conn, child = ctx.Pipe()
+                    proc = ctx.Process(target=_train_worker, args=(child,), daemon=True)
+                    running[conn] = (stem, proc)
+                    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the child
+                    try:
+                        proc.start()
+                    finally:
+                        signal.signal(signal.SIGINT, previous)
+                    child.close()
+                    conn.send((stem, c, base_spec, legs, out))
+                for conn in wait(list(running)):
+                    stem, proc = running[conn]
+                    try:
+                        kind, value = conn.recv()
+                    except EOFError:
+                        proc.join()
+                        raise RuntimeError(f"the process training {stem!r} died (exit code {proc.exitcode})") from None
+                    if kind == "error":
+                        raise value
+                    if kind == "epoch":
+                        bar.update()
+                        continue
+                    results[stem] = replace(value, model=load_model(out, stem=stem)[0])  # the saved file
+                    del running[conn]
+                    conn.close()
+                    proc.join()
+    finally:
+        for conn, (_, proc) in running.items():
+            if proc.pid is not None:
+                proc.kill()
+                proc.join()
+            conn.close()
+    return {stem: results[stem] for stem in configs}
+
+
+def _train_worker(conn) -> None:
+    """Process entry of `_train_in_processes`: receive a task, train, send back the result."""
+    import threading
+
+    from tqdm import tqdm
+
+    tqdm.set_lock(threading.RLock())  # not a multiprocessing lock: a killed worker leaks no semaphore
+    try:
+        stem, cfg, base_spec, legs, out = conn.recv()
+    except (EOFError, OSError, pickle.UnpicklingError):
+        return  # the parent stopped while sending the task
+    try:
+        result = _train_network(stem, cfg, base_spec, legs, out, on_epoch=lambda: conn.send(("epoch", None)))
+    except Exception as err:
+        conn.send(("error", err))
+    else:
+        conn.send(("result", replace(result, model=None)))  # torch shares tensors by fd: send none
