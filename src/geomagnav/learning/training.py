@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import os
-import pickle
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -448,8 +447,8 @@ def _train_worker(conn) -> None:
     tqdm.set_lock(threading.RLock())  # not a multiprocessing lock: a killed worker leaks no semaphore
     try:
         stem, cfg, base_spec, legs, out = conn.recv()
-    except (EOFError, OSError, pickle.UnpicklingError):
-        return  # the parent stopped while sending the task
+    except Exception:  # EOF or a truncated pickle: the parent stopped while sending the task
+        return
     try:
         result = _train_network(stem, cfg, base_spec, legs, out, on_epoch=lambda: conn.send(("epoch", None)))
     except Exception as err:
