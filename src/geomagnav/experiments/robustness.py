@@ -178,6 +178,19 @@ def plot_robustness(path: Path, results: dict[str, list[dict[str, Any]]], straig
         return F.save(fig, path)
 
 
+def write_missions(root: Path, missions: int, seed: int, control: bool = True
+                   ) -> dict[str, list[tuple[str, str | None]]]:
+    """Write missions 0..``missions``-1 of ``seed`` (and, with ``control``, each without its
+    anomalies, suffix ``-control``) to ``root/missions``; suffix → [(path, content hash)]."""
+    docs = [random_mission(i, seed) for i in range(missions)]
+    variants = {"": docs}
+    if control:
+        variants["-control"] = [{**d, "name": d["name"] + "-control", "anomaly": []} for d in docs]
+    return {suffix: [resolve_mission(str(io.atomic_write_text(io.safe_path(root, f"missions/{d['name']}.toml"),
+                                                              scenario_toml(d))), None) for d in group]
+            for suffix, group in variants.items()}
+
+
 def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
                    methods: Sequence[str] = DEFAULT_METHODS, backend: str = "processes",
                    workers: int | None = None, progress: bool = True,
@@ -197,15 +210,9 @@ def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
     model_dir = None
     if any(m in LEARNED for m in methods):
         model_dir, _ = ensure_model(root, None, False, cores)
-    docs = [random_mission(i, seed) for i in range(missions)]
-    variants = {"": docs}
-    if control:
-        variants["-control"] = [{**d, "name": d["name"] + "-control", "anomaly": []} for d in docs]
     ctx = model_context(model_dir)
     tasks: dict[str, dict[str, list[Task]]] = {}
-    for suffix, group in variants.items():
-        files = [resolve_mission(str(io.atomic_write_text(
-            io.safe_path(root, f"missions/{d['name']}.toml"), scenario_toml(d))), None) for d in group]
+    for suffix, files in write_missions(root, missions, seed, control).items():
         tasks[suffix] = {m: [Task(path, m, seed + i, model_overrides(m, model_dir),
                                   scenario_sha256=sha, context=ctx if m in LEARNED else None)
                              for i, (path, sha) in enumerate(files)] for m in methods}

@@ -118,7 +118,8 @@ class LearnedParams(NavigatorParams):
         3x to go along the leg, while θ' is trusted (η = 1), it steers to a via point x =
         ``approach_radii`` stopping radii back from the destination along the leg and
         x·tan(angle) to the side the vehicle is on, then to the destination (positions from
-        eq 7's step Δ; see `bend_heading`).
+        eq 7's step Δ; see `bend_heading`). It helps on paper-clean, not on random missions
+        (``benchmarks/bench_approach.py``; docs/paper.md), so it is off by default.
     """
 
     model: str | None = None
