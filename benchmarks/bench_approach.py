@@ -33,7 +33,7 @@ def settings() -> dict[str, tuple[tuple[str, object], ...]]:
     out = {"straight": ((key + "approach", "straight"),)}
     for a in ANGLES_DEG:
         for r in RADII:
-            out[f"bend {a:g} deg, {r:g} radii"] = ((key + "approach", "bend"), (key + "approach_angle_deg", a),
+            out[f"bend {a:g} deg, {r:g} {'radius' if r == 1 else 'radii'}"] = ((key + "approach", "bend"), (key + "approach_angle_deg", a),
                                                    (key + "approach_radii", r))
     return out
 
