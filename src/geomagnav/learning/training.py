@@ -96,14 +96,16 @@ def generate_legs(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = 
 _SURVEY: tuple | None = None  # (DataConfig, [(spec, seed)]) of the legs being flown, read by forked workers
 
 
-def _survey_workers(requested: int | None) -> int:
-    """Worker processes for the survey legs: ``requested``, or the CPU count (1 without fork)."""
-    import multiprocessing as mp
-    import os
-
-    if "fork" not in mp.get_all_start_methods():
-        return 1
+def _workers(requested: int | None) -> int:
+    """Worker processes: ``requested``, or one per CPU."""
     return requested or max(1, os.cpu_count() or 1)
+
+
+def _survey_workers(requested: int | None) -> int:
+    """Worker processes for the survey legs: `_workers`, or 1 without fork."""
+    import multiprocessing as mp
+
+    return _workers(requested) if "fork" in mp.get_all_start_methods() else 1
 
 
 def _quiet_worker() -> None:
@@ -360,7 +362,7 @@ def train_and_save(cfg: TrainingConfig, base_spec: MissionSpec, out, ablation: b
     legs = generate_legs(cfg, base_spec, progress, workers)
     t_data = time.perf_counter() - t0
     configs = network_configs(cfg, ablation)
-    n = min(workers or os.cpu_count() or 1, len(configs))
+    n = min(_workers(workers), len(configs))
     if n > 1:
         results = _train_in_processes(configs, base_spec, legs, str(out), n, progress)
     else:
