@@ -68,9 +68,11 @@ def test_split_by_mission_shares_no_window_or_step():
 def test_survey_legs_avoid_the_anomaly_box_and_respect_lengths():
     rng = np.random.default_rng(0)
     proj = base_spec().projection
-    pairs = sample_legs(TINY, proj, rng)
-    assert len(pairs) == TINY.data.n_missions
-    box = TINY.data.exclude[0]
+    cfg = load_training_config(preset="paper").model_copy(update={"data": load_training_config(preset="paper").data.model_copy(
+        update={"n_missions": 12, "min_leg_km": 150.0, "max_leg_km": 250.0})})
+    pairs = sample_legs(cfg, proj, rng)
+    assert len(pairs) == cfg.data.n_missions
+    box = cfg.data.exclude[0]
     for a, b in pairs:
         lat = np.linspace(a[0], b[0], 200)
         lon = np.linspace(a[1], b[1], 200)
@@ -81,14 +83,44 @@ def test_survey_legs_avoid_the_anomaly_box_and_respect_lengths():
         assert 150.0 <= math.hypot(ea - eb, na - nb) / 1000 <= 250.0
 
 
+def test_legs_anywhere_are_seeded_long_enough_and_outside_the_caution_zones():
+    import pyproj
+
+    from geomagnav.field.field import GeomagneticField
+
+    field = GeomagneticField("wmm2020")
+    cfg = TINY.model_copy(update={"data": TINY.data.model_copy(update={"n_missions": 40, "min_h_nt": 20000.0})})
+    pairs = sample_legs(cfg, base_spec().projection, np.random.default_rng(5), field, 2021.0)
+    assert pairs == sample_legs(cfg, base_spec().projection, np.random.default_rng(5), field, 2021.0)
+    geod = pyproj.Geod(ellps="WGS84")
+    for a, b in pairs:
+        assert 150.0 - 1e-6 <= geod.inv(a[1], a[0], b[1], b[0])[2] / 1000.0 <= 250.0 + 1e-6
+        assert cfg.data.region.contains(*a) and cfg.data.region.contains(*b)
+        pts = [(a[0], a[1]), (b[0], b[1])] + [(la, lo) for lo, la in geod.npts(a[1], a[0], b[1], b[0], 7)]
+        assert all(field(la, lo, 0.0, 2021.0).H >= 20000.0 for la, lo in pts)
+    lats = np.array([a[0] for a, _ in pairs])
+    assert lats.min() < -10.0 and lats.max() > 10.0  # both hemispheres
+
+
+def test_leg_projection_is_the_zone_of_the_midpoint():
+    from geomagnav.learning.data import leg_projection
+
+    base = base_spec().projection
+    assert leg_projection((22.6, 132.9), (20.8, 136.0), base, "pairs") is base
+    p = leg_projection((-30.0, -41.0), (-32.0, -38.0), base, "anywhere")
+    assert (p.zone, p.northern, p.ellipsoid) == (24, False, base.ellipsoid)
+
+
 def test_generated_records_are_consistent():
     legs = tiny_legs()
     assert len(legs) == TINY.data.n_missions
     for rec in legs:
-        assert rec.x.shape == (len(rec), 6)
+        assert rec.x.shape == (len(rec), 6)  # delta, anchor, grad
         assert np.all(np.isfinite(rec.x)) and np.all(np.isfinite(rec.y)) and np.all(np.isfinite(rec.t))
         np.testing.assert_array_equal(rec.y[:2], [0.0, 90.0])  # Algorithm 1's probes
-        np.testing.assert_allclose(rec.x[:, 2:], np.broadcast_to(rec.x[0, 2:], rec.x[:, 2:].shape))  # origin, leg
+        np.testing.assert_array_equal(rec.x[0, :4], 0.0)  # Δ unknown after one probe
+        assert np.all(np.hypot(rec.x[2:, 2], rec.x[2:, 3]) > 0.0)  # the anchor exists after both
+        assert set(np.unique(rec.x[:, 5])) <= {0.0, 1.0}  # the regular-gradient flag
         # after the probes, the survey flies the true bearing ± its excursion
         assert np.median(np.abs(wrap180(rec.y[2:] - rec.t[2:]))) < 3 * TINY.data.excursion_deg
         # the calculated heading θ' (eq 7) is replayed along the leg

@@ -52,10 +52,12 @@ def test_ta_lstm_only_steers_the_network():
 
 
 def test_fixed_eta_one_is_the_gradient_navigator():
-    a = _run("attention-dr", fixed_eta=1.0, probes="north-east", gradient_components=["D", "I"]).trajectory
+    a = _run("attention-dr", fixed_eta=1.0, gradient_components=["D", "I"], gradient_update="secant",
+             gradient_damping=1.0).trajectory
     b = _run("gradient-2d").trajectory
     np.testing.assert_allclose(a["heading_cmd"], b["heading_cmd"])
-    c = _run("attention-dr", fixed_eta=1.0, probes="north-east").trajectory
+    c = _run("attention-dr", fixed_eta=1.0, gradient_components=["F", "I"], gradient_update="secant",
+             gradient_damping=1.0).trajectory
     d = _run("gradient-2d", components=["F", "I"]).trajectory
     np.testing.assert_allclose(c["heading_cmd"], d["heading_cmd"])
 

@@ -51,7 +51,7 @@ def test_a_failing_worker_stops_training_with_its_error(tmp_path):
     from geomagnav.learning.training import train_and_save
 
     cfg = TINY.model_copy(update={"epochs": 1, "window": 100, "calibration_legs": 2})  # longer than every leg
-    with pytest.raises(ConfigError, match="shorter than the window of 100 steps"):
+    with pytest.raises(ConfigError, match="too few windows to train: 0 fit"):
         train_and_save(cfg, base_spec(), tmp_path / "m", progress=False, workers=2)
 
 

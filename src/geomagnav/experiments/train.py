@@ -18,7 +18,10 @@ __all__ = ["train_command"]
 
 def train_command(
     out: Annotated[Path, typer.Option("--out", help="directory for the model files (created)")],
-    config: Annotated[Optional[Path], typer.Option("--config", help="training TOML (default: the paper's config)")] = None,
+    config: Annotated[Optional[Path], typer.Option("--config", help="training TOML (default: the geomagnav preset)")] = None,
+    preset: Annotated[Optional[str], typer.Option("--preset", help="a shipped training preset: geomagnav "
+                                                  "(the default) or paper (the method as printed)")] = None,
+    stem: Annotated[str, typer.Option("--stem", help="model file stem (the ablation's: STEM-no-attention)")] = "model",
     ablation: Annotated[bool, typer.Option(help="also train the lstm-no-attention network")] = True,
     json_out: Annotated[bool, typer.Option("--json", help="print a JSON summary")] = False,
     workers: Annotated[Optional[int], typer.Option("--workers", min=1, help="processes flying the survey legs "
@@ -30,9 +33,10 @@ def train_command(
     from geomagnav.learning.config import load_training_config
     from geomagnav.learning.training import train_and_save
 
-    cfg = load_training_config(config)
+    cfg = load_training_config(config, preset)
     scenario = load_scenario(cfg.data.base_scenario)
-    results = train_and_save(cfg, scenario.spec, out, ablation=ablation, progress=not json_out, workers=workers)
+    results = train_and_save(cfg, scenario.spec, out, ablation=ablation, progress=not json_out, workers=workers,
+                             stem=stem)
     summary = {stem: {"seconds": round(r.seconds, 2), "timings": {k: round(v, 2) for k, v in (r.timings or {}).items()},
                       **{k: r.meta.metrics[k] for k in ("windows", "test_deg", "test_first_deg")},
                       "val_loss": r.history[-1]["val_loss"], "calibration": r.meta.error_model.as_dict()}

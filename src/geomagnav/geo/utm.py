@@ -15,7 +15,12 @@ from geomagnav.errors import InputError
 from geomagnav.field.elements import scalar_or_array
 from geomagnav.field.models import validate_position
 
-__all__ = ["UTMProjection", "available_ellipsoids"]
+__all__ = ["UTMProjection", "available_ellipsoids", "utm_zone"]
+
+
+def utm_zone(lon) -> int:
+    """The standard UTM zone (1..60) of a longitude in degrees (any value; taken modulo 360)."""
+    return int(((float(lon) + 180.0) % 360.0) // 6.0) + 1
 
 
 def available_ellipsoids() -> tuple[str, ...]:

@@ -1,4 +1,7 @@
-"""Validated training configuration (pydantic v2, TOML). The defaults are the paper's (§4.1).
+"""Validated training configuration (pydantic v2, TOML).
+
+The hyper-parameters default to the paper's (§4.1). The data and inputs default to geomagnav's
+region-free design (the ``geomagnav`` preset); the ``paper`` preset is the method as printed.
 
 Example TOML (every key optional)::
 
@@ -13,13 +16,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
 from geomagnav.config import StrictModel, read_toml, validation_message
 from geomagnav.errors import ConfigError
 from geomagnav.field.elements import Element
 
-__all__ = ["FEATURE_GROUPS", "Box", "DataConfig", "TrainingConfig", "load_training_config"]
+__all__ = ["FEATURE_GROUPS", "REGION_FREE", "Box", "training_presets", "DataConfig", "TrainingConfig", "load_training_config"]
 
 # Map-free feature groups of an input element x_k (eq 18 plus documented extensions), 2 values each:
 #   dr      : dead-reckoned displacement from the leg start, (north, east) km  (L_k, eq 19)
@@ -27,7 +31,14 @@ __all__ = ["FEATURE_GROUPS", "Box", "DataConfig", "TrainingConfig", "load_traini
 #   sig_err : S_k - S_d, degrees
 #   leg     : S_o - S_d, degrees (signature at the leg start minus the destination's)
 #   origin  : S_o = (D_o, I_o), degrees (the leg start's signature: where in the region the leg is)
-FEATURE_GROUPS = ("dr", "sig", "sig_err", "leg", "origin")
+#   delta   : eq 7's step Δ_k, the displacement (north, east) km to S_d under the local linear model
+#   anchor  : a robust dead-reckoned estimate of the displacement to the destination, (north, east) km
+#   grad    : log10 of the measured field gradient (nT/km) and whether it is a main field's
+# dr, sig, sig_err, leg and origin hold absolute values of one region's field or track; delta,
+# anchor and grad mean the same anywhere the main field is regular (`REGION_FREE`).
+FEATURE_GROUPS = ("dr", "sig", "sig_err", "leg", "origin", "delta", "anchor", "grad")
+REGION_FREE = frozenset({"delta", "anchor", "grad"})
+FeatureGroup = Literal["dr", "sig", "sig_err", "leg", "origin", "delta", "anchor", "grad"]
 
 
 # Network sizes a config or a model sidecar may ask for (the paper: T = 20, 20 hidden units);
@@ -55,9 +66,21 @@ class Box(_Strict):
             raise ValueError("box needs lat_min < lat_max and lon_min < lon_max")
         return self
 
+    def contains(self, lat, lon):
+        """Whether (lat, lon) degrees lie in the box (longitudes compared modulo 360)."""
+        lat, lon = np.asarray(lat, float), np.asarray(lon, float)
+        east = (lon - self.lon_min) % 360.0
+        inside = (lat >= self.lat_min) & (lat <= self.lat_max) & (east <= self.lon_max - self.lon_min)
+        return bool(inside) if inside.ndim == 0 else inside
+
 
 class DataConfig(_Strict):
     """Training missions: INS/GPS survey runs between random start/destination pairs.
+
+    ``legs = "pairs"`` draws both ends uniform in ``region`` (in the base scenario's UTM zone);
+    ``"anywhere"`` draws the start uniform by area in ``region``, a uniform bearing and a length
+    U(``min_leg_km``, ``max_leg_km``) on the ellipsoid, flies each leg in the UTM zone of its
+    midpoint and keeps it only where H ≥ ``min_h_nt`` along it (outside NOAA's caution zones).
 
     The survey vehicle flies the probes θ1 = 0, θ2 = 90 (Algorithm 1), then the true bearing to
     the destination plus an AR(1) course excursion (``excursion_deg`` stationary std,
@@ -73,8 +96,10 @@ class DataConfig(_Strict):
 
     base_scenario: str = "paper-clean"
     n_missions: int = Field(default=600, ge=10)
-    region: Box = Box(lat_min=20.0, lat_max=30.0, lon_min=130.0, lon_max=140.0)
-    exclude: tuple[Box, ...] = (Box(lat_min=20.0, lat_max=23.0, lon_min=133.0, lon_max=136.0),)
+    region: Box = Box(lat_min=-60.0, lat_max=60.0, lon_min=-180.0, lon_max=180.0)
+    exclude: tuple[Box, ...] = ()
+    legs: Literal["pairs", "anywhere"] = "anywhere"
+    min_h_nt: float = Field(default=6000.0, ge=0)
     min_leg_km: float = Field(default=150.0, gt=0)
     max_leg_km: float = Field(default=600.0, gt=0)
     excursion_deg: float = Field(default=35.0, ge=0)
@@ -82,10 +107,10 @@ class DataConfig(_Strict):
     max_steps: int = Field(default=300, ge=10)
     survey_epsilon: float | None = Field(default=None, gt=0, description="ε of the survey legs; None = the base scenario's")
     stride: int | None = Field(default=None, ge=1, description="window stride; None = T (eq 19)")
-    anomaly_fraction: float = Field(default=0.0, ge=0, le=1)
+    anomaly_fraction: float = Field(default=0.5, ge=0, le=1)
     anomaly_max_nt: float = Field(default=800.0, ge=0)
-    anomaly_size_deg: tuple[float, float] = (1.0, 4.0)
-    features: tuple[Literal["dr", "sig", "sig_err", "leg", "origin"], ...] = ("dr", "origin", "leg")
+    anomaly_size_deg: tuple[float, float] = (0.5, 2.5)
+    features: tuple[FeatureGroup, ...] = ("delta", "anchor", "grad")
     signature: tuple[Element, Element] = Field(
         default=("F", "I"), description="the two elements of S in the signature features (eq 20 uses D, I)")
     pad: bool = Field(default=True, description="also train on the first T steps of a leg (front-padded windows) "
@@ -122,8 +147,14 @@ class TrainingConfig(_Strict):
         default="displacement", description="what the (sin, cos) outputs of eq 31 are trained on: unit vectors of "
         "the true headings, or the true remaining displacement (east, north) / displacement_scale_km")
     displacement_scale_km: float = Field(default=100.0, gt=0)
+    frame: Literal["north-east", "anchor"] = Field(
+        default="anchor", description="windows as measured, or rotated and scaled into the frame of their last "
+        "anchor (`geomagnav.learning.data.anchor_frame`; needs the anchor feature and the displacement target)")
     random_phase: bool = Field(default=False, description="redraw each fit leg's first window start "
                                "U{0..stride-1} every epoch (seeded), so the epochs cover every window phase")
+    heading_inputs: bool = Field(default=False, description="feed the window's executed headings Y_n to the "
+                                 "network (eq 23, 29); off, they are zero vectors, so a network trained on survey "
+                                 "headings near the truth cannot learn to repeat its own course")
     threads: int = Field(default=1, ge=1)
     calibration_one_sided: bool = True
     calibration_legs: int = Field(default=20, ge=1, description="legs flown to fit eq 33-34")
@@ -136,9 +167,30 @@ class TrainingConfig(_Strict):
                                                     "predicted distance-to-go bands of the eq 34 fit (displacement models)")
     data: DataConfig = DataConfig()
 
+    @model_validator(mode="after")
+    def _frame(self):
+        if self.frame == "anchor" and ("anchor" not in self.data.features or self.target != "displacement"):
+            raise ValueError("frame = 'anchor' needs the 'anchor' feature and target = 'displacement'")
+        return self
 
-def load_training_config(path: str | Path | None = None) -> TrainingConfig:
-    """Read a training TOML file (None → the paper defaults). Bad files raise ConfigError."""
+
+PRESETS_DIR = Path(__file__).with_name("presets")
+
+
+def training_presets() -> tuple[str, ...]:
+    """Names of the shipped training presets (``paper``: the method as printed; ``geomagnav``)."""
+    return tuple(sorted(p.stem for p in PRESETS_DIR.glob("*.toml")))
+
+
+def load_training_config(path: str | Path | None = None, preset: str | None = None) -> TrainingConfig:
+    """Read a training TOML file or a shipped ``preset`` (both None → the defaults, which the
+    ``geomagnav`` preset writes out). Bad files and unknown presets raise ConfigError."""
+    if path is not None and preset is not None:
+        raise ConfigError("give a training config file or a preset, not both")
+    if preset is not None:
+        if preset not in training_presets():
+            raise ConfigError(f"unknown training preset {preset!r}; available: {', '.join(training_presets())}")
+        path = PRESETS_DIR / f"{preset}.toml"
     if path is None:
         return TrainingConfig()
     raw = read_toml(path, "training config")

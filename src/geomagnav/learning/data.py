@@ -25,19 +25,85 @@ from __future__ import annotations
 
 import hashlib
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
 from geomagnav.learning.config import FEATURE_GROUPS, TrainingConfig
 from geomagnav.navigators.base import Navigator
+from geomagnav.navigators.gradient import PROBE_HEADINGS, GradientHeadingEstimator
 from geomagnav.sim.angles import bearing_deg, wrap360
 from geomagnav.sim.observation import Command, Destination, Observation
 
 __all__ = ["FeatureBuilder", "LegRecords", "Windows", "SurveyNavigator", "window_starts", "make_windows",
-           "split_missions", "data_hash", "records_from_trajectory", "observations_from_trajectory", "sample_legs", "PROBE_HEADINGS"]
+           "split_missions", "data_hash", "records_from_trajectory", "observations_from_trajectory", "sample_legs", "leg_projection",
+           "anchor_frame", "to_anchor_frame", "DestinationTrack"]
 
-PROBE_HEADINGS = (0.0, 90.0)  # Algorithm 1 inputs θ1, θ2
+
+
+DELTA_CAP_KM = 1000.0  # |Δ| beyond this is clipped (eq 7 under an ill-conditioned or corrupted J)
+# The main field's horizontal gradient |∂(Bx, By, Bz)/∂(north, east)| (Frobenius) is at most 16.3 nT/km
+# over |lat| <= 60° outside the caution zones (WMM2020, 2021.0, sea level, 1° grid; docs/paper.md): a
+# measured gradient above this bound is no main field, so Δ there is not trusted (an anomaly).
+REGULAR_GRADIENT_NT_KM = 20.0
+_VECTOR = ("Bx", "By", "Bz")
+
+
+def _capped_km(v) -> tuple[float, float]:
+    """A (north, east) vector in metres → km, its length clipped to `DELTA_CAP_KM`."""
+    n, e = v[0] / 1000.0, v[1] / 1000.0
+    r = math.hypot(n, e)
+    s = DELTA_CAP_KM / r if r > DELTA_CAP_KM else 1.0
+    return n * s, e * s
+
+
+class DestinationTrack:
+    """A robust running estimate P̂ of the destination's position in the vehicle's DR frame, km.
+
+    Each step gives an implied destination P_k = p_k + Δ_k (DR position plus eq 7's step). Where
+    the field is regular the P_k agree up to noise and the slow drift of the linear model; in an
+    anomaly they scatter. P̂ starts at the first P_k and moves towards each P_k that lies within
+    ``gate`` · |P̂ - p_k| (+ ``floor_km``) of it, by ``weight``; a P_k outside is ignored, so P̂
+    holds (the vehicle dead-reckons) through an anomaly. When the last ``agree`` implied
+    destinations all lie within that tolerance of their own mean but not of P̂ (the start was in an
+    anomaly, or the field has settled elsewhere), P̂ is reset to their mean.
+    """
+
+    def __init__(self, weight: float = 0.2, gate: float = 0.5, floor_km: float = 5.0, agree: int = 5):
+        self.weight, self.gate, self.floor_km = float(weight), float(gate), float(floor_km)
+        self.recent: deque = deque(maxlen=int(agree))
+        self.estimate: np.ndarray | None = None
+        self.held = 0
+        self.accepted = False  # whether the last step's implied destination agreed with P̂
+
+    def update(self, p_km, delta_km, regular: bool = True) -> np.ndarray:
+        """Add the step's DR position and Δ (north, east) km; returns P̂. A step whose field is
+        not ``regular`` (its gradient exceeds the main field's) leaves P̂ where it is."""
+        p = np.asarray(p_km, float)
+        self.accepted = False
+        if not regular:
+            self.recent.clear()
+            self.held += 1
+            return p + np.asarray(delta_km, float) if self.estimate is None else self.estimate
+        implied = p + np.asarray(delta_km, float)
+        self.recent.append(implied)
+        if self.estimate is None:
+            self.estimate, self.accepted = implied, True
+            return self.estimate
+        tol = self.gate * float(np.hypot(*(self.estimate - p))) + self.floor_km
+        if float(np.hypot(*(implied - self.estimate))) <= tol:
+            self.estimate = self.estimate + self.weight * (implied - self.estimate)
+            self.held, self.accepted = 0, True
+            return self.estimate
+        self.held += 1
+        if len(self.recent) == self.recent.maxlen and self.held >= self.recent.maxlen:
+            pts = np.asarray(self.recent)
+            mean = pts.mean(axis=0)
+            tol_new = self.gate * float(np.hypot(*(mean - p))) + self.floor_km
+            if float(np.max(np.hypot(*(pts - mean).T))) <= tol_new:
+                self.estimate, self.held, self.accepted = mean, 0, True
+        return self.estimate
 
 
 class FeatureBuilder:
@@ -47,11 +113,20 @@ class FeatureBuilder:
     ``sig``: S_k, the ``signature`` elements of the reading ((D, I) in eq 20); ``sig_err``:
     S_k - S_d; ``leg``: S_o - S_d; ``origin``: S_o (S_o is the signature of the leg's planned
     origin given in the `Destination`). Units those of `FieldElements` (nT, degrees).
+    ``delta``: eq 7's Δ_k (north, east) km from a gradient estimator fed with the same readings
+    (`delta_estimator`; 0 while it probes); ``anchor``: P̂ - p_k, the vehicle's running estimate
+    P̂ of the destination in its own DR frame minus its DR position p_k (`DestinationTrack`, fed
+    only where the field is regular); where the track did not accept Δ_k (``trusted`` False),
+    ``delta`` repeats the anchor, so an anomaly's Δ never reaches the network. Both are clipped
+    to |·| ≤ `DELTA_CAP_KM`. ``grad``: log10
+    of the estimator's horizontal gradient of (Bx, By, Bz) in nT/km, and 1 where it is at most
+    `REGULAR_GRADIENT_NT_KM` (a regular field), else 0.
     A NaN reading (dropout) repeats the last finite signature (the leg's first reading must be
     finite; otherwise the destination's signature is used until a reading arrives).
     """
 
-    def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I")):
+    def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I"),
+                 delta_estimator=None):
         unknown = [g for g in groups if g not in FEATURE_GROUPS]
         if unknown:
             raise ValueError(f"unknown feature groups {unknown}")
@@ -66,10 +141,39 @@ class FeatureBuilder:
         self.origin = (float(getattr(so, a)), float(getattr(so, b)))
         self.leg = (self.origin[0] - self.sd[0], self.origin[1] - self.sd[1])
         self.last = self.sd
+        self.estimator = None
+        if {"delta", "anchor", "grad"} & set(self.groups):
+            self.estimator = delta_estimator or GradientHeadingEstimator(destination.components, 2, 20.0, "broyden",
+                                                                         damping=0.25)
+            self.estimator.reset(destination)
+            self.track = DestinationTrack()
+        self.regular = True  # the last gradient was a main field's (`REGULAR_GRADIENT_NT_KM`)
+        self.trusted = True  # ... and its Δ agreed with the destination track
 
     @property
     def n_features(self) -> int:
         return 2 * len(self.groups)
+
+    def gradient_nt_km(self) -> float:
+        """The estimator's horizontal gradient norm of (Bx, By, Bz), nT/km (NaN: none of them in J)."""
+        J, comps = self.estimator.jacobian, self.estimator.components
+        rows = [i for i, c in enumerate(comps) if c in _VECTOR]
+        return math.nan if J is None or not rows else 1000.0 * float(np.sqrt(np.sum(J[rows] ** 2)))
+
+    def _displacements(self, obs: Observation) -> dict[str, tuple[float, float]]:
+        self.estimator.update(obs)
+        delta = self.estimator.delta
+        if delta is None:
+            return {"delta": (0.0, 0.0), "anchor": (0.0, 0.0), "grad": (0.0, 1.0)}
+        delta = _capped_km(delta)
+        g = self.gradient_nt_km()
+        self.regular = not g > REGULAR_GRADIENT_NT_KM
+        p = (obs.dr_north_m / 1000.0, obs.dr_east_m / 1000.0)
+        est = self.track.update(p, delta, self.regular)
+        self.trusted = self.track.accepted
+        anchor = _capped_km((1000.0 * (est[0] - p[0]), 1000.0 * (est[1] - p[1])))
+        return {"delta": delta if self.trusted else anchor, "anchor": anchor,
+                "grad": (math.log10(max(g, 0.1)) if math.isfinite(g) else 0.0, float(self.regular))}
 
     def __call__(self, obs: Observation) -> np.ndarray:
         d, i = (float(getattr(obs.measured, c)) for c in self.signature)
@@ -83,6 +187,8 @@ class FeatureBuilder:
             "leg": self.leg,
             "origin": self.origin,
         }
+        if self.estimator is not None:
+            parts.update(self._displacements(obs))
         return np.array([v for g in self.groups for v in parts[g]], dtype=float)
 
 
@@ -132,9 +238,46 @@ class Windows:
     mission: np.ndarray
     start: np.ndarray
     displacement: np.ndarray
+    frame_km: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.Y)
+
+
+def anchor_frame(X: np.ndarray, groups) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Windows X (M, T, F) in the frame of each window's last anchor A = (north, east) km.
+
+    The ``delta`` and ``anchor`` vectors of every row are rotated by the bearing φ of the last
+    row's A, so that A points along the first axis, and divided by ρ = max(|A|, 1 km): the
+    window then reads the same whatever the leg's direction and length. Returns (X', φ (M,)
+    degrees, ρ (M,) km); other groups are unchanged.
+    """
+    col = {g: 2 * i for i, g in enumerate(groups)}
+    a = X[:, -1, col["anchor"] : col["anchor"] + 2]
+    rho = np.maximum(np.hypot(a[:, 0], a[:, 1]), 1.0)
+    phi = np.arctan2(a[:, 1], a[:, 0])
+    c, s, inv = np.cos(phi)[:, None], np.sin(phi)[:, None], 1.0 / rho[:, None]
+    out = np.array(X, dtype=float, copy=True)
+    for g in ("delta", "anchor"):
+        if g in col:
+            n, e = X[..., col[g]], X[..., col[g] + 1]
+            out[..., col[g]] = (n * c + e * s) * inv
+            out[..., col[g] + 1] = (e * c - n * s) * inv
+    return out, np.degrees(phi), rho
+
+
+def to_anchor_frame(w: Windows, groups) -> Windows:
+    """`anchor_frame` applied to windows: X rotated and scaled, target headings made relative to
+    φ, displacements (north, east) rotated into (along, across) km, ``frame_km`` = ρ. Windows that
+    end before the first anchor (the probe moves, A = 0; never predicted from in navigation) are
+    dropped."""
+    col = 2 * list(groups).index("anchor")
+    keep = np.hypot(w.X[:, -1, col], w.X[:, -1, col + 1]) > 0.0
+    X, phi, rho = anchor_frame(w.X[keep], groups)
+    c, s = np.cos(np.radians(phi))[:, None], np.sin(np.radians(phi))[:, None]
+    d = w.displacement[keep]
+    disp = np.stack([d[..., 0] * c + d[..., 1] * s, d[..., 1] * c - d[..., 0] * s], axis=-1)
+    return Windows(X, w.Y[keep], (w.target[keep] - phi[:, None]) % 360.0, w.mission[keep], w.start[keep], disp, rho)
 
 
 def observations_from_trajectory(traj: dict) -> list[Observation]:
@@ -266,10 +409,53 @@ def _segment_hits(box, a, b, n=64) -> bool:
     return bool(np.any((lat >= box.lat_min) & (lat <= box.lat_max) & (lon >= box.lon_min) & (lon <= box.lon_max)))
 
 
-def sample_legs(cfg: TrainingConfig, projection, rng: np.random.Generator) -> list[tuple[tuple[float, float], tuple[float, float]]]:
-    """``n_missions`` random (start, destination) pairs in the region whose straight segment
-    avoids every excluded box and whose UTM length is within [min_leg_km, max_leg_km]."""
+def _geod():
+    import pyproj
+
+    return pyproj.Geod(ellps="WGS84")
+
+
+def leg_projection(a, b, base, legs: str = "pairs"):
+    """The UTM projection a survey leg a → b is flown in: ``base`` for ``legs = "pairs"``, else
+    the zone (and hemisphere) of the leg's geodesic midpoint on ``base``'s ellipsoid."""
+    from geomagnav.geo.utm import UTMProjection, utm_zone
+
+    if legs == "pairs":
+        return base
+    lon, lat = _geod().npts(a[1], a[0], b[1], b[0], 1)[0]
+    return UTMProjection(utm_zone(lon), lat >= 0.0, base.ellipsoid)
+
+
+def _sample_anywhere(cfg: TrainingConfig, rng: np.random.Generator, field, epoch: float) -> list:
+    """`sample_legs` for ``legs = "anywhere"`` (see `DataConfig`)."""
     d, r = cfg.data, cfg.data.region
+    geod = _geod()
+    s_lo, s_hi = math.sin(math.radians(r.lat_min)), math.sin(math.radians(r.lat_max))
+    out = []
+    while len(out) < d.n_missions:
+        lat = math.degrees(math.asin(rng.uniform(s_lo, s_hi)))  # uniform by area
+        lon = float(rng.uniform(r.lon_min, r.lon_max))
+        az, km = float(rng.uniform(0.0, 360.0)), float(rng.uniform(d.min_leg_km, d.max_leg_km))
+        lon_b, lat_b, _ = geod.fwd(lon, lat, az, 1000.0 * km)
+        a, b = (lat, (lon + 180.0) % 360.0 - 180.0), (float(lat_b), float(lon_b))
+        if not r.contains(*b) or any(_segment_hits(box, a, b) for box in d.exclude):
+            continue
+        route = np.array([(a[0], a[1])] + [(p[1], p[0]) for p in geod.npts(a[1], a[0], b[1], b[0], 7)] + [b])
+        if field is not None and float(np.min(np.hypot(*field.xyz(route[:, 0], route[:, 1], 0.0, epoch)[:2]))) < d.min_h_nt:
+            continue  # NOAA caution zone (H small) on the route
+        out.append((a, b))
+    return out
+
+
+def sample_legs(cfg: TrainingConfig, projection, rng: np.random.Generator, field=None, epoch: float = 2021.0
+                ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """``n_missions`` random (start, destination) pairs whose straight segment avoids every
+    excluded box: for ``legs = "pairs"`` both ends in the region with a UTM length (on
+    ``projection``) within [min_leg_km, max_leg_km]; for ``"anywhere"`` see `DataConfig`
+    (``field.xyz`` at ``epoch`` gives H for the caution-zone test)."""
+    d, r = cfg.data, cfg.data.region
+    if d.legs == "anywhere":
+        return _sample_anywhere(cfg, rng, field, epoch)
     out = []
     while len(out) < d.n_missions:
         a = (float(rng.uniform(r.lat_min, r.lat_max)), float(rng.uniform(r.lon_min, r.lon_max)))

@@ -3,7 +3,9 @@
 A model directory holds ``<stem>.safetensors`` (the weights) and ``<stem>.json`` (the sidecar;
 stem ``model`` by default, ``model-no-attention`` for the ablation's network):
 architecture, feature names and normalisation, the fitted error model of eq 33-34, the training
-config, a hash of the training data, the SHA-256 of the weights file and the package version.
+config, a hash of the training data, the SHA-256 of the weights file, the package version, and
+the training domain: the region, leg lengths, field model and epoch the survey was flown in and
+the [min, max] of every input feature (`geomagnav.learning.domain`).
 Loading checks all of it and raises `ModelFileError` naming what does not match.
 """
 
@@ -50,6 +52,9 @@ class ModelMeta:
     metrics: dict[str, Any] = field(default_factory=dict)
     package_version: str = ""
     hold_error_model: ErrorModel | None = None
+    input_min: np.ndarray | None = None
+    input_max: np.ndarray | None = None
+    domain: dict[str, Any] = field(default_factory=dict)
 
     def normalise(self, x: np.ndarray) -> np.ndarray:
         return (x - self.feature_mean) / self.feature_std
@@ -85,6 +90,9 @@ def save_model(directory: str | Path, model, meta: ModelMeta, stem: str = "model
         "data_hash": meta.data_hash,
         "weights_sha256": hashlib.sha256(weights).hexdigest(),
         "metrics": meta.metrics,
+        "domain": meta.domain,
+        "input_range": None if meta.input_min is None else {"min": [float(v) for v in meta.input_min],
+                                                             "max": [float(v) for v in meta.input_max]},
     }
     atomic_write_bytes(sp, (json.dumps(sidecar, indent=2, sort_keys=True) + "\n").encode())
     return d
@@ -118,11 +126,15 @@ def _meta_from_sidecar(side: dict, where: Path) -> ModelMeta:
         error_model = _error_model(side["calibration"])
         hold = side.get("calibration_hold_course")
         hold_model = _error_model(hold) if hold is not None else None
+        rng = side.get("input_range")
+        lo = None if rng is None else np.asarray(rng["min"], dtype=float)
+        hi = None if rng is None else np.asarray(rng["max"], dtype=float)
         meta = ModelMeta(n_features=n_features, window=window, hidden=hidden, attention=bool(arch["attention"]),
                          features=tuple(side["features"]), feature_mean=mean, feature_std=std,
                          error_model=error_model, config=dict(side["config"]), data_hash=str(side["data_hash"]),
                          metrics=dict(side.get("metrics", {})), package_version=str(side["package_version"]),
-                         hold_error_model=hold_model)
+                         hold_error_model=hold_model, input_min=lo, input_max=hi,
+                         domain=dict(side.get("domain") or {}))
     except (KeyError, TypeError, ValueError) as exc:
         raise ModelFileError(f"{where}: model sidecar is missing or has a bad field: {exc}") from None
     if not (1 <= n_features <= MAX_FEATURES and 2 <= window <= MAX_WINDOW and 1 <= hidden <= MAX_HIDDEN):
@@ -132,6 +144,8 @@ def _meta_from_sidecar(side: dict, where: Path) -> ModelMeta:
         raise ModelFileError(f"{where}: normalisation has {mean.size}/{std.size} values, architecture needs {n_features}")
     if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(std)) and np.all(std > 0)):
         raise ModelFileError(f"{where}: normalisation must be finite with std > 0")
+    if lo is not None and not (lo.shape == hi.shape == (n_features,) and np.all(lo <= hi)):
+        raise ModelFileError(f"{where}: input_range needs {n_features} ordered (min, max) values")
     return meta
 
 

@@ -27,21 +27,21 @@ from pydantic import Field
 
 from geomagnav.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
-from geomagnav.learning.data import FeatureBuilder
+from geomagnav.learning.data import FeatureBuilder, anchor_frame
 from geomagnav.navigators.base import Navigator, NavigatorParams, register
 from geomagnav.navigators.gradient import GradientHeadingEstimator
 from geomagnav.sim.angles import bearing_deg, circular_mean_deg
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
-__all__ = ["LearnedParams", "AttentionDR", "TALSTMOnly", "LSTMNoAttention", "MLEGate", "Predictor", "load_predictor"]
+__all__ = ["LearnedParams", "PaperParams", "AttentionDR", "AttentionDRPaper", "TALSTMOnly", "LSTMNoAttention", "MLEGate", "Predictor", "load_predictor"]
 
 NO_ATTENTION_STEM = "model-no-attention"
+PAPER_STEM = "model-paper"
 
 
 class Predictor:
-    """A loaded TA-LSTM ready for one-window inference: normalisation, a traced graph, outputs in
-    degrees. ``__call__(x (T, F) raw features, y (T,) headings deg)`` → (headings (T,), alpha
-    diagonal (T,), beta of the last decoder step (T,))."""
+    """A loaded TA-LSTM ready for one-window inference: the anchor frame (if the model uses it),
+    normalisation, a traced graph, outputs in degrees and km (see `__call__`)."""
 
     def __init__(self, model, meta):
         import torch
@@ -53,8 +53,10 @@ class Predictor:
         data = meta.config.get("data", {})
         self.padded = bool(data.get("pad", False))  # trained on the first T steps of a leg (front-padded windows)
         self.signature = tuple(data.get("signature", ("D", "I")))  # the two elements of the signature features
+        self.heading_inputs = bool(meta.config.get("heading_inputs", True))
         displacement = meta.config.get("target") == "displacement"
         self._km_per_unit = float(meta.config["displacement_scale_km"]) if displacement else math.nan
+        self.anchor_frame = meta.config.get("frame") == "anchor"
         self._to_unit = headings_to_unit
         self._to_headings = unit_to_headings
         self._torch = torch
@@ -75,17 +77,28 @@ class Predictor:
             self._graph = torch.jit.freeze(graph.eval())
 
     def __call__(self, x: np.ndarray, y: np.ndarray):
+        """(headings (T,) deg, alpha diagonal (T,), beta of the last decoder step (T,), distance to
+        go (T,) km, NaN for heading-trained models) for raw features ``x`` (T, F) and headings ``y``."""
         torch = self._torch
-        xt = torch.as_tensor(self.meta.normalise(np.asarray(x, float)), dtype=torch.float32).unsqueeze(0)
-        yt = self._to_unit(torch.as_tensor(np.asarray(y, float), dtype=torch.float32)).unsqueeze(0)
+        x = np.asarray(x, float)
+        phi, km = 0.0, self._km_per_unit
+        if self.anchor_frame:
+            xf, phis, rhos = anchor_frame(x[None], self.meta.features)
+            x, phi, km = xf[0], float(phis[0]), float(rhos[0])
+        xt = torch.as_tensor(self.meta.normalise(x), dtype=torch.float32).unsqueeze(0)
+        y = np.asarray(y, float) if self.heading_inputs else np.full(len(y), math.nan)  # NaN: the zero vector
+        yt = self._to_unit(torch.as_tensor(y, dtype=torch.float32)).unsqueeze(0)
         with torch.no_grad():
             u, a, b = self._graph(xt, yt)
-        return (self._to_headings(u[0].double()).numpy(), torch.diagonal(a[0]).numpy().astype(float),
-                b[0, -1].numpy().astype(float), u[0].numpy().astype(float))
+        headings = (self._to_headings(u[0].double()).numpy() + phi) % 360.0
+        togo = np.hypot(*u[0].numpy().astype(float).T) * km
+        return headings, torch.diagonal(a[0]).numpy().astype(float), b[0, -1].numpy().astype(float), togo
 
-    def distance_to_go_km(self, vectors: np.ndarray) -> np.ndarray:
-        """Lengths of output vectors in km (displacement-trained models; NaN otherwise)."""
-        return np.hypot(vectors[:, 0], vectors[:, 1]) * self._km_per_unit
+    def in_range(self, x: np.ndarray) -> bool:
+        """Whether every raw feature of the window ``x`` (T, F) lies in the training inputs'
+        [min, max] (`ModelMeta.input_min`, `input_max`); a model without ranges accepts all."""
+        lo, hi = self.meta.input_min, self.meta.input_max
+        return lo is None or bool(np.all((x >= lo) & (x <= hi)))
 
 
 @lru_cache(maxsize=8)
@@ -105,8 +118,10 @@ class LearnedParams(NavigatorParams):
     calibration_window : steps averaged in e of eq 33 (None → the model's training setting, T
         unless configured).
     gradient_window, min_angle_deg : the θ' estimator (eq 6), as in `gradient-2d`.
-    gradient_components : the two elements of S in θ' (eq 5 uses D, I; (F, I) is about 5x
-        better conditioned in the paper's region, docs/paper.md).
+    gradient_components : the elements of S in θ' (eq 5 uses D, I); None → the destination's
+        objective components (eq 8), solved by weighted least squares.
+    gradient_update, gradient_damping : J by eq 6's secant over the last moves, or the relaxed
+        Broyden update (see `JacobianEstimator`).
     one_sided : η = 1 while e ≤ μ (True) or eq 34 as printed (False); None → the model's setting.
     fixed_eta : steer with this η instead of eq 34 (the calibration runs use 1: fly θ' while the
         predictor watches); None → eq 34.
@@ -126,11 +141,13 @@ class LearnedParams(NavigatorParams):
     prediction: Literal["step", "window"] = "step"
     calibration_window: int | None = Field(default=None, ge=1)
     gradient_window: int = Field(default=2, ge=2)
-    gradient_components: tuple[Element, Element] = ("F", "I")
+    gradient_components: tuple[Element, ...] | None = None
+    gradient_update: Literal["secant", "broyden"] = "broyden"
+    gradient_damping: float = Field(default=0.25, gt=0, le=1)
     min_angle_deg: float = Field(default=20.0, gt=0, lt=90)
     one_sided: bool | None = None
     fixed_eta: float | None = Field(default=None, ge=0, le=1)
-    probes: Literal["north-east", "straddle"] = "straddle"
+    probes: Literal["north-east", "straddle"] = "north-east"
     probe_spread_deg: float = Field(default=45.0, gt=0, lt=90)
     approach: Literal["straight", "bend"] = "straight"
     approach_angle_deg: float = Field(default=20.0, gt=0, lt=90)
@@ -156,7 +173,7 @@ class _Learned(Navigator):
             raise ModelFileError(f"model {p.model or 'default'} has no hold-course calibration for {self.name}")
         if self.error_model is not None and p.one_sided is not None:
             self.error_model = replace(self.error_model, one_sided=p.one_sided)
-        self.estimator = GradientHeadingEstimator(p.gradient_components, p.gradient_window, p.min_angle_deg, "secant")
+        self.estimator: GradientHeadingEstimator | None = None
         self.cal_window = p.calibration_window or meta.config.get("calibration_window") or self.T
         self.straddle = p.probes == "straddle" and self.use_network
         self.predicts_from_start = self.predictor.padded and self.use_network
@@ -164,6 +181,11 @@ class _Learned(Navigator):
             raise ModelFileError(f"model {p.model or 'default'} was trained without pad; {self.name} needs probes = 'north-east'")
 
     def reset(self, destination: Destination, first_observation: Observation) -> None:
+        p = self.params
+        components = p.gradient_components or destination.components
+        if self.estimator is None or self.estimator.components != tuple(components):
+            self.estimator = GradientHeadingEstimator(components, p.gradient_window, p.min_angle_deg, p.gradient_update,
+                                                      damping=p.gradient_damping)
         self.estimator.reset(destination)
         self.bend = _Bend(destination, self.params) if self.params.approach == "bend" else None
         self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature)
@@ -193,9 +215,9 @@ class _Learned(Navigator):
             togo = float(self.window_togo[self.window_age])
             self.window_age += 1
             return theta, {"togo_km": togo}
-        headings, alpha, beta, vectors = self.predictor(*self._window())
+        headings, alpha, beta, togo = self.predictor(*self._window())
         self.window_pred, self.window_age = headings, 1
-        self.window_togo = self.predictor.distance_to_go_km(vectors)
+        self.window_togo = togo
         diag = {"togo_km": float(self.window_togo[0])}
         diag.update({f"alpha_{i + 1:02d}": float(v) for i, v in enumerate(alpha)})
         diag.update({f"beta_{i + 1:02d}": float(v) for i, v in enumerate(beta)})
@@ -210,6 +232,9 @@ class _Learned(Navigator):
         ready = len(self.xs) >= self.T or self.predicts_from_start
         if not ready or self.estimator.probing:
             return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": math.nan})
+        if self.use_network and not self.predictor.in_range(self._window()[0]):
+            # inputs outside the training range: no prediction, θ' steers (η = 1), counted
+            return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": 1.0, "fallback": 1.0})
         theta_p, diag = self._predict()  # θ̄, eq 31
         self.diffs.append((theta_c, theta_p))
         error = window_error([d[0] for d in self.diffs], [d[1] for d in self.diffs])  # eq 33
@@ -217,6 +242,8 @@ class _Learned(Navigator):
             eta = 0.0
         elif self.params.fixed_eta is not None:
             eta = self.params.fixed_eta
+        elif not self.features.trusted:
+            eta = 0.0  # Δ is no main field's, or disagrees with the dead-reckoned destination: θ' means nothing
         else:
             eta = anomaly_weight(error, self.error_model, diag.get("togo_km", math.nan))  # eq 34
         theta = fuse_headings(theta_c, theta_p, eta)  # eq 35
@@ -291,6 +318,25 @@ class _Bend:
 @register("attention-dr")
 class AttentionDR(_Learned):
     """Attention-DR (Algorithm 1): TA-LSTM prediction fused with θ' by the MLE weight η."""
+
+
+class PaperParams(LearnedParams):
+    """``[methods.attention-dr-paper]``: `LearnedParams` with the printed method's defaults:
+    θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction every T steps (eq 19's windows), the
+    model ``model-paper`` (eq 18-22 inputs, heading target; eq 34 two-sided from its sidecar)."""
+
+    prediction: Literal["step", "window"] = "window"
+    gradient_components: tuple[Element, ...] | None = ("D", "I")
+    gradient_update: Literal["secant", "broyden"] = "secant"
+    gradient_damping: float = Field(default=1.0, gt=0, le=1)
+
+
+@register("attention-dr-paper")
+class AttentionDRPaper(_Learned):
+    """Attention-DR exactly as printed (Algorithm 1 with eq 18-35), trained by the ``paper`` preset."""
+
+    Params = PaperParams
+    stem = PAPER_STEM
 
 
 @register("ta-lstm-only")

@@ -19,9 +19,9 @@ import numpy as np
 from geomagnav.errors import ConfigError
 from geomagnav.field.field import GeomagneticField
 from geomagnav.learning.calibration import ErrorModel, fit_error_mle
-from geomagnav.learning.config import TrainingConfig
-from geomagnav.learning.data import (LegRecords, SurveyNavigator, data_hash, make_windows, records_from_trajectory,
-                                     sample_legs, split_missions)
+from geomagnav.learning.config import REGION_FREE, TrainingConfig
+from geomagnav.learning.data import (LegRecords, SurveyNavigator, data_hash, leg_projection, make_windows,
+                                     records_from_trajectory, sample_legs, split_missions, to_anchor_frame)
 from geomagnav.navigators.gradient import GradientHeadingEstimator
 from geomagnav.sim.mission import MissionSpec, mission_generators, run_mission
 from geomagnav.sim.observation import Destination
@@ -37,6 +37,16 @@ class TrainResult:
     history: list[dict]
     seconds: float
     timings: dict | None = None  # seconds per stage (not in the sidecar: the files stay reproducible)
+
+
+def training_domain(cfg: TrainingConfig, base_spec: MissionSpec) -> dict:
+    """Where the survey was flown: the sidecar's ``domain`` (see `geomagnav.learning.domain`)."""
+    d = cfg.data
+    model = getattr(base_spec.field, "model", None)
+    return {"legs": d.legs, "region": d.region.model_dump(), "exclude": [b.model_dump() for b in d.exclude],
+            "leg_km": [d.min_leg_km, d.max_leg_km], "min_h_nt": d.min_h_nt,
+            "field_model": getattr(model, "name", type(base_spec.field).__name__), "epoch": base_spec.epoch,
+            "region_free": set(d.features) <= REGION_FREE}
 
 
 def set_determinism(seed: int, threads: int) -> None:
@@ -68,12 +78,12 @@ def generate_legs(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = 
 
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0x5EED]))
     spec0 = anomaly_free(base_spec)
-    pairs = sample_legs(cfg, spec0.projection, rng)
+    pairs = sample_legs(cfg, spec0.projection, rng, spec0.field, spec0.epoch)
     seeds = rng.integers(0, 2**31 - 1, size=len(pairs))
     eps = (cfg.data.survey_epsilon,) if cfg.data.survey_epsilon else spec0.epsilon[:1]
     plans = []
     for (a, b), seed in zip(pairs, seeds):
-        spec = replace(spec0, start=a, waypoints=(b,), epsilon=eps, max_iterations=cfg.data.max_steps)
+        spec = leg_spec(spec0, a, b, cfg.data.legs, epsilon=eps, max_iterations=cfg.data.max_steps)
         if rng.random() < cfg.data.anomaly_fraction:
             spec = replace(spec, field=_random_anomaly_field(spec0.field, a, b, cfg, rng))
         plans.append((spec, int(seed)))
@@ -94,6 +104,11 @@ def generate_legs(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = 
 
 
 _SURVEY: tuple | None = None  # (DataConfig, [(spec, seed)]) of the legs being flown, read by forked workers
+
+
+def leg_spec(spec: MissionSpec, a, b, legs: str = "pairs", **changes) -> MissionSpec:
+    """``spec`` as the single leg a → b, in the projection `leg_projection` gives it."""
+    return replace(spec, start=a, waypoints=(b,), projection=leg_projection(a, b, spec.projection, legs), **changes)
 
 
 def _workers(requested: int | None) -> int:
@@ -150,7 +165,8 @@ def _leg_records(traj: dict, features, dest: Destination, signature, dest_utm) -
 
 
 def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: bool, window: int,
-                     reached_only: bool = False, bands_km=(), hold_legs_ab=None) -> tuple[ErrorModel, ErrorModel]:
+                     reached_only: bool = False, bands_km=(), hold_legs_ab=None, legs: str = "pairs"
+                     ) -> tuple[ErrorModel, ErrorModel]:
     """Error models N(μ, σ²) of eq 33-34 in the regime they are used: each leg is flown in the
     anomaly-free field with η ≡ 1 (steering θ', as where the field is regular) while the
     predictor watches; e of eq 33 is recorded at every step (``reached_only``: only on the
@@ -166,7 +182,7 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
         for (a, b), seed in zip(legs, seeds):
             gens = mission_generators(int(seed))
             nav = cls(cls.Params(fixed_eta=1.0, calibration_window=window), gens["navigator"], predictor=predictor)
-            leg = replace(spec, start=a, waypoints=(b,), epsilon=spec.epsilon[:1])
+            leg = leg_spec(spec, a, b, legs, epsilon=spec.epsilon[:1])
             result = run_mission(leg, nav, generators=gens)
             if (result.reached or not reached_only) and "diag_error" in result.trajectory:  # absent: leg < T steps
                 errors.append(result.trajectory["diag_error"])
@@ -191,7 +207,8 @@ def _targets(cfg: TrainingConfig, w):
     from geomagnav.learning.ta_lstm import headings_to_unit
 
     if cfg.target == "displacement":
-        vec = torch.as_tensor(w.displacement[..., ::-1] / cfg.displacement_scale_km, dtype=torch.float32)  # (east, north)
+        scale = w.frame_km[:, None, None] if cfg.frame == "anchor" else cfg.displacement_scale_km
+        vec = torch.as_tensor(w.displacement[..., ::-1] / scale, dtype=torch.float32)  # (east, north)
     else:
         vec = headings_to_unit(torch.as_tensor(w.target, dtype=torch.float32))
     return vec, torch.isfinite(torch.as_tensor(w.target)) & torch.isfinite(vec).all(-1)
@@ -267,13 +284,21 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     stride = cfg.data.stride or T
     fit, val, test = split_missions(len(legs), cfg.train_ratio, cfg.validation_share,
                                     np.random.default_rng(np.random.SeedSequence([cfg.seed, 0x5B11])))
-    allx = np.concatenate([legs[i].x for i in fit])
-    mean = allx.mean(axis=0)
-    std = np.maximum(allx.std(axis=0), 1e-6)
     pad = cfg.data.pad
-    w_fit, w_val, w_test = (make_windows(legs, T, stride, ids, pad=pad) for ids in (fit, val, test))
+
+    def windows(ids, stride=stride, offsets=None):
+        w = make_windows(legs, T, stride, ids, offsets, pad=pad)
+        if not cfg.heading_inputs:
+            w = replace(w, Y=np.full_like(w.Y, math.nan))  # zero vectors
+        return to_anchor_frame(w, cfg.data.features) if cfg.frame == "anchor" else w
+
+    w_fit, w_val, w_test = (windows(ids) for ids in (fit, val, test))
     if len(w_fit) == 0 or len(w_val) == 0:
         raise ConfigError(f"too few windows to train: {len(w_fit)} fit, {len(w_val)} validation (more or longer missions)")
+    allx = np.concatenate([legs[i].x for i in fit])
+    fx = w_fit.X.reshape(-1, w_fit.X.shape[-1]) if cfg.frame == "anchor" else allx  # what the network is fed
+    mean = fx.mean(axis=0)
+    std = np.maximum(fx.std(axis=0), 1e-6)
     norm = lambda w: ((w.X - mean) / std).astype(np.float32)  # noqa: E731
     tensors = lambda w: (torch.as_tensor(norm(w)), headings_to_unit(torch.as_tensor(w.Y, dtype=torch.float32)),  # noqa: E731
                          *_targets(cfg, w))
@@ -289,7 +314,7 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     for epoch in bar:
         model.train()
         if cfg.random_phase:
-            X, Yu, tgt, mask = tensors(make_windows(legs, T, stride, fit, phase_rng.integers(0, stride, len(fit)), pad=pad))
+            X, Yu, tgt, mask = tensors(windows(fit, offsets=phase_rng.integers(0, stride, len(fit))))
         perm = torch.randperm(len(X), generator=gen)
         total = 0.0
         for i in range(0, len(X), cfg.batch_size):
@@ -307,22 +332,25 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
             on_epoch()
     model.eval()
     t_fit = time.perf_counter()
+    seen = np.concatenate([allx, np.stack([legs[i].x[0] if legs[i].x0 is None else legs[i].x0 for i in fit])])
     meta = ModelMeta(n_features=int(X.shape[-1]), window=T, hidden=cfg.hidden, attention=cfg.attention,
                      features=tuple(cfg.data.features), feature_mean=mean, feature_std=std,
                      error_model=ErrorModel(0.0, 1.0, 0), config=cfg.model_dump(mode="json"),
-                     data_hash=data_hash(legs), package_version=package_version())
+                     data_hash=data_hash(legs), package_version=package_version(),
+                     input_min=seen.min(axis=0), input_max=seen.max(axis=0), domain=training_domain(cfg, base_spec))
     val_legs = [legs[i].leg for i in val[: cfg.calibration_legs]]
     cal_legs = val_legs
     if cfg.calibration_routes == "region":  # the network's error off its training routes; hold-course has none
         cal_cfg = cfg.model_copy(update={"data": cfg.data.model_copy(update={"exclude": (), "n_missions": cfg.calibration_legs})})
-        cal_legs = sample_legs(cal_cfg, base_spec.projection, np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA2])))
+        cal_legs = sample_legs(cal_cfg, base_spec.projection, np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA2])),
+                               base_spec.field, base_spec.epoch)
     cal_seeds = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA1])).integers(0, 2**31 - 1, len(cal_legs))
     err_net, err_hold = fit_calibrations(model, meta, anomaly_free(base_spec), cal_legs,
                                          cal_seeds, cfg.calibration_one_sided, cfg.calibration_window or T,
-                                         cfg.calibration_reached_only, cfg.calibration_bands_km, val_legs)
+                                         cfg.calibration_reached_only, cfg.calibration_bands_km, val_legs, cfg.data.legs)
     t_cal = time.perf_counter()
     test_loss, test_deg, _, _ = _evaluate(model, cfg, norm(w_test), w_test)
-    w_step = make_windows(legs, T, 1, test, pad=pad)  # every navigation step's window (stride 1)
+    w_step = windows(test, stride=1)  # every navigation step's window (stride 1)
     first, togo = _evaluate(model, cfg, norm(w_step), w_step)[2:]
     seconds = time.perf_counter() - t0
     metrics = {"windows": {"fit": len(w_fit), "validation": len(w_val), "test": len(w_test)},
@@ -338,19 +366,17 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     return TrainResult(model, meta, history, seconds, timings)
 
 
-def network_configs(cfg: TrainingConfig, ablation: bool = True) -> dict[str, TrainingConfig]:
-    """Model-file stem → training config: ``model`` (``cfg``) and, with ``ablation``, the same
-    network with uniform attention (the lstm-no-attention ablation's stem)."""
-    from geomagnav.learning.navigators import NO_ATTENTION_STEM
-
-    runs = {"model": cfg}
+def network_configs(cfg: TrainingConfig, ablation: bool = True, stem: str = "model") -> dict[str, TrainingConfig]:
+    """Model-file stem → training config: ``stem`` (``cfg``) and, with ``ablation``, the same
+    network with uniform attention (``stem-no-attention``, the lstm-no-attention ablation's)."""
+    runs = {stem: cfg}
     if ablation:
-        runs[NO_ATTENTION_STEM] = cfg.model_copy(update={"attention": False})
+        runs[f"{stem}-no-attention"] = cfg.model_copy(update={"attention": False})
     return runs
 
 
 def train_and_save(cfg: TrainingConfig, base_spec: MissionSpec, out, ablation: bool = True, progress: bool = True,
-                   workers: int | None = None) -> dict[str, TrainResult]:
+                   workers: int | None = None, stem: str = "model") -> dict[str, TrainResult]:
     """Train the TA-LSTM (stem ``model``) and, with ``ablation``, the same network with uniform
     attention (stem ``model-no-attention``) on the same survey data; save both into ``out``.
 
@@ -361,7 +387,7 @@ def train_and_save(cfg: TrainingConfig, base_spec: MissionSpec, out, ablation: b
     t0 = time.perf_counter()
     legs = generate_legs(cfg, base_spec, progress, workers)
     t_data = time.perf_counter() - t0
-    configs = network_configs(cfg, ablation)
+    configs = network_configs(cfg, ablation, stem)
     n = min(_workers(workers), len(configs))
     if n > 1:
         results = _train_in_processes(configs, base_spec, legs, str(out), n, progress)
