@@ -128,6 +128,9 @@ class LearnedParams(NavigatorParams):
     probes : ``"north-east"`` flies Algorithm 1's θ1 = 0, θ2 = 90; ``"straddle"`` flies
         θ̄_0 ∓ ``probe_spread_deg``, around the network's first prediction, so the probes that
         give J also make way (needs a model trained with ``pad``).
+    trust_gate : η = 0 (the network steers) at a step whose Δ the destination track did not accept
+        (a gradient above the main field's, or a Δ that disagrees with the dead-reckoned
+        destination; `geomagnav.learning.data.DestinationTrack`); models with region-free inputs.
     approach : ``"straight"`` steers the fused heading to the end; ``"bend"`` enters the stopping
         set F ≤ ε (eq 10) at ``approach_angle_deg`` to the leg line instead of along it: from
         3x to go along the leg, while θ' is trusted (η = 1), it steers to a via point x =
@@ -149,6 +152,7 @@ class LearnedParams(NavigatorParams):
     fixed_eta: float | None = Field(default=None, ge=0, le=1)
     probes: Literal["north-east", "straddle"] = "north-east"
     probe_spread_deg: float = Field(default=45.0, gt=0, lt=90)
+    trust_gate: bool = True
     approach: Literal["straight", "bend"] = "straight"
     approach_angle_deg: float = Field(default=20.0, gt=0, lt=90)
     approach_radii: float = Field(default=2.0, gt=0)
@@ -242,7 +246,7 @@ class _Learned(Navigator):
             eta = 0.0
         elif self.params.fixed_eta is not None:
             eta = self.params.fixed_eta
-        elif not self.features.trusted:
+        elif self.params.trust_gate and not self.features.trusted:
             eta = 0.0  # Δ is no main field's, or disagrees with the dead-reckoned destination: θ' means nothing
         else:
             eta = anomaly_weight(error, self.error_model, diag.get("togo_km", math.nan))  # eq 34
