@@ -178,3 +178,45 @@ def test_bad_seed_and_spec():
         mission_generators(-1)
     with pytest.raises(InputError, match="one ε per leg"):
         small_mission(epsilon=(0.02, 0.05))
+
+
+class _FallsBack(Navigator):
+    """Heads east and reports ``fallback`` = 1 on every other move, then stops."""
+
+    def reset(self, destination, first_observation):
+        pass
+
+    def step(self, observation):
+        return Command(90.0, stop=observation.k == 4, diagnostics={"fallback": float(observation.k % 2)})
+
+
+def test_miss_straight_line_and_fallback_steps_per_leg_and_mission():
+    spec = small_mission(max_iterations=5, waypoints=((21.3, 134.9), (21.9, 134.1)), epsilon=(0.02, 0.02))
+    r = _run(spec)
+    pts = [spec.projection.forward(*p) for p in (spec.start, *spec.waypoints)]
+    t = r.trajectory
+    for leg in r.legs:
+        rows = np.flatnonzero(t["leg"] == leg.index)
+        (o_e, o_n), (d_e, d_n) = pts[leg.index], pts[leg.index + 1]
+        assert leg.straight_km == pytest.approx(math.hypot(d_e - o_e, d_n - o_n) / 1000.0)
+        assert leg.miss_km == pytest.approx(math.hypot(d_e - t["truth_east"][rows[-1]],
+                                                       d_n - t["truth_north"][rows[-1]]) / 1000.0)
+        assert leg.miss_km / leg.straight_km == pytest.approx(leg.deviation)
+        assert leg.fallback_steps == 0
+    s = r.summary()
+    assert s["miss_km"] == r.legs[-1].miss_km and s["fallback_steps"] == 0
+    assert s["straight_km"] == pytest.approx(sum(leg.straight_km for leg in r.legs))
+    assert {"miss_km", "straight_km", "fallback_steps"} <= set(s["legs"][0])
+
+    stopped = run_mission(spec, _FallsBack(), seed=0)
+    assert [leg.fallback_steps for leg in stopped.legs] == [2, 2]  # moves k = 1, 3 of each leg
+    assert stopped.summary()["fallback_steps"] == 4
+    assert [leg.end_reason for leg in stopped.legs] == ["navigator_stopped"] * 2
+
+
+def test_mission_miss_is_to_the_final_destination_when_a_leg_breaks_off():
+    spec = small_mission(waypoints=((21.3, 134.9), (21.9, 134.1)), epsilon=(0.02, 0.02))
+    r = run_mission(spec, _Quitter(), seed=0)
+    d_e, d_n = spec.projection.forward(*spec.waypoints[-1])
+    t = r.trajectory
+    assert r.miss_km == pytest.approx(math.hypot(d_e - t["truth_east"][-1], d_n - t["truth_north"][-1]) / 1000.0)

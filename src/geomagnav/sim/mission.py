@@ -115,15 +115,21 @@ def _latlon(point: tuple[float, float]) -> dict[str, float]:
 
 
 def _metrics(result) -> dict[str, Any]:
-    """The metrics a leg and a mission share (eq 39-40, distance, steps, arrival)."""
+    """The metrics a leg and a mission share (eq 39-40, distance, miss, steps, arrival)."""
     return {name: getattr(result, name) for name in
-            ("reached", "end_reason", "steps", "distance_km", "deviation", "heading_variance")} | {
-        "arrival": _latlon(result.arrival)}
+            ("reached", "end_reason", "steps", "distance_km", "deviation", "heading_variance",
+             "miss_km", "straight_km", "fallback_steps")} | {"arrival": _latlon(result.arrival)}
 
 
 @dataclass(frozen=True)
 class LegResult:
-    """Outcome of one leg (metrics of eq 39-40)."""
+    """Outcome of one leg (metrics of eq 39-40).
+
+    ``end_reason`` is one of `END_REASONS`; ``miss_km`` the UTM distance from the truth position
+    at the leg's last reading to its destination, ``straight_km`` the UTM length of the planned
+    leg, ``fallback_steps`` the sum of the navigator's per-move ``fallback`` diagnostic (1 on
+    each move it fell back to its classical heading; 0 when it never reports one).
+    """
 
     index: int
     origin: tuple[float, float]
@@ -136,6 +142,9 @@ class LegResult:
     heading_variance: float
     arrival: tuple[float, float]
     final_objective: float
+    miss_km: float = math.nan
+    straight_km: float = math.nan
+    fallback_steps: int = 0
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready fields."""
@@ -156,12 +165,19 @@ class MissionResult:
     ``F_<component>`` (eq 8), then the move taken from that reading: heading_cmd, heading_exec,
     bearing_true, speed_kn, distance_m (truth), and ``diag_<name>`` navigator diagnostics (NaN
     where absent or on a leg's last reading).
+
+    ``miss_km`` is the UTM distance from the truth position at the last reading to the mission's
+    final destination (the last leg's ``miss_km`` unless the mission broke off), ``straight_km``
+    the UTM length of every planned leg's straight line, flown or not; ``end_reason`` the first
+    unreached leg's (`END_REASONS`), or ``"reached"``.
     """
 
     legs: tuple[LegResult, ...]
     trajectory: dict[str, np.ndarray]
     components: tuple[str, ...]
     map_free: bool
+    miss_km: float = math.nan
+    straight_km: float = math.nan
 
     @property
     def reached(self) -> bool:
@@ -190,6 +206,10 @@ class MissionResult:
         t = self.trajectory
         moved = np.isfinite(t["heading_exec"])
         return heading_variance_deg2(t["heading_exec"][moved], t["bearing_true"][moved])
+
+    @property
+    def fallback_steps(self) -> int:
+        return sum(leg.fallback_steps for leg in self.legs)
 
     @property
     def arrival(self) -> tuple[float, float]:
@@ -346,7 +366,12 @@ def run_mission(spec: MissionSpec, navigator, seed: int = 0, generators=None) ->
             legs.append(_leg_result(j, plan, plan_ne, rec, first_row, reason, k, math.nan))
             break
         legs.append(_leg_result(j, plan, plan_ne, rec, first_row, reason, k, f))
-    return MissionResult(tuple(legs), rec.arrays(), tuple(spec.components), getattr(navigator, "map_free", True))
+    last = rec.rows - 1
+    miss_km = math.hypot(rec.cols["truth_north"][last] - plan_ne[-1][0],
+                         rec.cols["truth_east"][last] - plan_ne[-1][1]) / 1000.0
+    return MissionResult(tuple(legs), rec.arrays(), tuple(spec.components),
+                         getattr(navigator, "map_free", True), miss_km,
+                         sum(math.dist(a, b) for a, b in zip(plan_ne, plan_ne[1:])) / 1000.0)
 
 
 def _leg_result(j, plan, plan_ne, rec, first_row, reason, steps, final_f) -> LegResult:
@@ -368,4 +393,8 @@ def _leg_result(j, plan, plan_ne, rec, first_row, reason, steps, final_f) -> Leg
         heading_variance=heading_variance_deg2([executed[i] for i in moved], [bearing[i] for i in moved]),
         arrival=(float(c["lat"][rec.rows - 1]), float(c["lon"][rec.rows - 1])),
         final_objective=float(final_f),
+        miss_km=math.hypot(d_n - north[-1], d_e - east[-1]) / 1000.0,
+        straight_km=math.hypot(d_n - o_n, d_e - o_e) / 1000.0,
+        fallback_steps=int(round(math.fsum(v for v in rec.diag.get("diag_fallback", [])[sl]
+                                           if math.isfinite(v)))),
     )
