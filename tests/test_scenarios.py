@@ -121,3 +121,30 @@ def test_parse_scenario_from_a_dict():
     assert sc.name == "robust-1" and len(sc.field.anomalies) == 1
     with pytest.raises(ConfigError, match="^robust-1: mission.start"):
         parse_scenario({**raw, "mission": {"waypoints": []}}, "robust-1")
+
+
+def test_cli_run_in_a_caution_zone_warns_once_for_the_route_and_once_for_the_run(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    path = _write(tmp_path, """
+name = "south"
+[mission]
+start = { lat = -57.0, lon = 136.0 }
+waypoints = [{ lat = -58.5, lon = 137.0 }]
+max_iterations = 20
+[projection]
+zone = 53
+northern = false
+""")
+    done = subprocess.run([str(Path(sys.executable).parent / "geomagnav"), "run", str(path), "--json"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 2 and all(line.startswith("warning: ") for line in lines), lines
+    assert "the planned route" in lines[0] and "the run's readings" in lines[1]
+    assert all("caution zone (H < 6000 nT" in line for line in lines)
+    quiet = subprocess.run([str(Path(sys.executable).parent / "geomagnav"), "run", "paper-clean", "--json"],
+                           capture_output=True, text=True, timeout=120)
+    assert quiet.returncode == 0 and quiet.stderr == ""

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import io as _io
 import json
+import warnings
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
@@ -13,7 +14,8 @@ import numpy as np
 import typer
 
 from geomagnav.experiments import io
-from geomagnav.experiments.scenario import Scenario, load_scenario
+from geomagnav.experiments.scenario import Scenario, load_scenario, warn_zone
+from geomagnav.field import BlackoutWarning, CautionWarning
 from geomagnav.sim import MissionResult, mission_generators, run_mission
 
 __all__ = ["run_scenario", "run_one", "result_record", "write_outputs", "run_command"]
@@ -21,12 +23,22 @@ __all__ = ["run_scenario", "run_one", "result_record", "write_outputs", "run_com
 
 def run_scenario(scenario: Scenario | str | Path, method: str, seed: int | None = None,
                  overrides: dict[str, Any] | None = None) -> tuple[Scenario, MissionResult, int]:
-    """Run ``method`` on a scenario (object, shipped name or file); seed defaults to the file's."""
+    """Run ``method`` on a scenario (object, shipped name or file); seed defaults to the file's.
+
+    Readings in NOAA's blackout or caution zones give one warning for the run (`warn_zone`),
+    not one per reading.
+    """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, overrides)
     seed = sc.config.seed if seed is None else seed
     rngs = mission_generators(seed)
     navigator = sc.navigator(method, rngs["navigator"])
-    return sc, run_mission(sc.spec, navigator, generators=rngs), seed
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BlackoutWarning)
+        warnings.simplefilter("ignore", CautionWarning)
+        result = run_mission(sc.spec, navigator, generators=rngs)
+    t = result.trajectory
+    warn_zone(f"{sc.source}: the run's readings", t["true_H"], t["lat"], t["lon"])
+    return sc, result, seed
 
 
 def result_record(sc: Scenario, method: str, seed: int, result: MissionResult) -> dict[str, Any]:

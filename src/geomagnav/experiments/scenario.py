@@ -10,16 +10,20 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
+import warnings
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from geomagnav.config import StrictModel
 from geomagnav.errors import ConfigError, GeomagnavError
 from geomagnav.field import GeomagneticField, anomalies_from_config, available_models, get_model, load_anomalies
 from geomagnav.field.elements import ELEMENT_NAMES
+from geomagnav.field.models import (BLACKOUT_H_NT, CAUTION_H_NT, BlackoutWarning, CautionWarning,
+                                    horizontal_intensity_warning)
 from geomagnav.geo import UTMProjection
 from geomagnav.navigators import get_navigator, navigator_class, validation_message
 from geomagnav.sim import (
@@ -38,7 +42,43 @@ __all__ = [
     "parse_scenario",
     "shipped_scenarios",
     "apply_overrides",
+    "route_points",
+    "warn_zone",
 ]
+
+ZONES = {"blackout": (BlackoutWarning, BLACKOUT_H_NT, "declination is unreliable"),
+         "caution": (CautionWarning, CAUTION_H_NT, "declination accuracy is degraded")}
+
+
+def route_points(projection: UTMProjection, plan, spacing_km: float = 5.0
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(lat, lon) arrays of points at most ``spacing_km`` apart along the straight UTM lines
+    through ``plan`` (a sequence of (lat, lon)), its ends included."""
+    e, n = projection.forward(np.array([p[0] for p in plan]), np.array([p[1] for p in plan]))
+    east, north = [np.atleast_1d(e)[:1]], [np.atleast_1d(n)[:1]]
+    for i in range(len(plan) - 1):
+        count = max(1, math.ceil(math.hypot(e[i + 1] - e[i], n[i + 1] - n[i]) / 1000.0 / spacing_km))
+        t = np.arange(1, count + 1) / count
+        east.append(e[i] + t * (e[i + 1] - e[i]))
+        north.append(n[i] + t * (n[i + 1] - n[i]))
+    lat, lon = projection.inverse(np.concatenate(east), np.concatenate(north))
+    return np.atleast_1d(lat), np.atleast_1d(lon)
+
+
+def warn_zone(what: str, H, lat, lon) -> None:
+    """One BlackoutWarning or CautionWarning naming ``what`` when any H (nT) is in NOAA's zones."""
+    H, lat, lon = np.asarray(H, dtype=float), np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
+    finite = np.isfinite(H)
+    H, lat, lon = H[finite], lat[finite], lon[finite]
+    level = horizontal_intensity_warning(H)
+    if level is None:
+        return
+    category, limit, effect = ZONES[level]
+    i = int(np.argmin(H))
+    inside = int(np.sum(H < limit))
+    warnings.warn(f"{what}: {inside} of {H.size} points in NOAA's {level} zone (H < {limit:.0f} nT; "
+                  f"lowest {H[i]:.0f} nT at {lat[i]:.2f}°, {lon[i]:.2f}°): {effect}", category,
+                  stacklevel=2)
 
 
 class _Strict(StrictModel):
@@ -256,7 +296,11 @@ class Scenario:
                 current=OceanCurrent(c.current.kind, c.current.north_mps, c.current.east_mps,
                                      c.current.sigma_mps, c.current.correlation_h),
             )
-            self.spec.signature(*self.spec.start)
+            with warnings.catch_warnings():  # the route's check below names the scenario
+                warnings.simplefilter("ignore", BlackoutWarning)
+                warnings.simplefilter("ignore", CautionWarning)
+                self.spec.signature(*self.spec.start)
+            self.route_h_nt()
         except ConfigError as err:
             raise ConfigError(f"{source}: {err}") from None
         except (GeomagnavError, ValueError) as err:
@@ -265,6 +309,15 @@ class Scenario:
     @property
     def name(self) -> str:
         return self.config.name
+
+    def route_h_nt(self, spacing_km: float = 5.0) -> float:
+        """The main field's smallest H (nT) along the planned legs (`route_points`) at the
+        mission's epoch and depth; warns once, naming the scenario, inside NOAA's zones."""
+        lat, lon = route_points(self.projection, [self.spec.start, *self.spec.waypoints], spacing_km)
+        bx, by, _ = self.field.model.xyz(lat, lon, -self.spec.depth_m, self.spec.epoch)
+        H = np.hypot(bx, by)
+        warn_zone(f"{self.source}: the planned route", H, lat, lon)
+        return float(np.min(H))
 
     def method_params(self, method: str) -> dict[str, Any]:
         """The ``[methods.<method>]`` table (empty when absent)."""
