@@ -63,13 +63,14 @@ def small_model(tmp_path_factory):
 def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_model):
     out = tmp_path / "results"
     first = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
-                      progress=False)
-    tables = ["targets", "table1", "table2", "table1-seeds", "table2-seeds", "multi"]
+                      progress=False, world_missions=2)
+    tables = ["targets", "table1", "table2", "table1-seeds", "table2-seeds", "multi",
+              "world-robustness", "world-robustness-fields"]
     names = {p.name for p in (out / "tables").iterdir()}
     assert names == {f"{t}.{e}" for t in tables for e in ("md", "csv")}
     fig_ids = [f.id for f in first.figures]
     assert set(fig_ids) >= {"fig6", "fig7", "fig9", "fig10", "fig11", "fig12", "fig13",
-                            "attention-paper-clean", "attention-paper-anomaly"}
+                            "attention-paper-clean", "attention-paper-anomaly", "world-robustness"}
     assert all(f.path.read_bytes().startswith(PNG) for f in first.figures)
     t1 = (out / "tables" / "table1.md").read_text()
     assert "| Attention-DR | paper | (20.812°N, 135.954°E) | 380.721 | 85 |" in t1
@@ -79,7 +80,10 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     summary = json.loads((out / "summary.json").read_text())
     assert summary["version"] and len(summary["config_hash"]) == 64
     run_files = list((out / "runs").glob("*.json"))
-    assert len(run_files) == 3 * 2 + 2 + 2 * 3 + 3 * 2 * 2
+    assert len(run_files) == 3 * 2 + 2 + 2 * 3 + 3 * 2 * 2 + 2 * 3  # ... + world missions × methods
+    world = (out / "tables" / "world-robustness.md").read_text()
+    assert "beyond the paper, 2 missions" in world and "| paper | Attention-DR | 1 |" in world
+    assert "| north-atlantic | Evolutionary | 1 |" in world and "| all | 2-D approach | 2 |" in world
     rec = json.loads(run_files[0].read_text())
     assert {"seed", "config_hash", "version", "code"} <= set(rec["provenance"])
     targets = (out / "tables" / "targets.md").read_text()
@@ -90,7 +94,7 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     check_report_in_chromium(out / "report.html", fig_ids, tables)
 
     again = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
-                      progress=False)
+                      progress=False, world_missions=2)
     assert again.seconds["runs"] < first.seconds["runs"]
     assert "26 resumed" in (out / "report.html").read_text()
     assert (out / "tables" / "table2.csv").read_text() == (out / "tables" / "table2.csv").read_text()
@@ -116,11 +120,14 @@ def test_random_missions_are_seeded_valid_scenarios(tmp_path):
 
 
 def test_robustness_benchmark(tmp_path):
-    table, fig = run_robustness(tmp_path, missions=4, methods=("gradient-2d", "signature"),
-                                backend="serial", progress=False)
+    (table,), fig = run_robustness(tmp_path, missions=4, methods=("gradient-2d", "signature"),
+                                   backend="serial", progress=False)
     assert fig.read_bytes().startswith(PNG)
     assert [r[0] for r in table.rows] == ["2-D approach", "signature"]
-    assert all(r[1] == "4" and "%" in r[2] and "%" in r[5] for r in table.rows)
+    assert all(r[1] == "4" and "%" in r[2] and "%" in r[6] for r in table.rows)
+    runs = [json.loads(f.read_text())["result"] for f in (tmp_path / "runs").glob("*.json")]
+    miss = [r["miss_km"] for r in runs if r["method"] == "gradient-2d" and "control" not in r["scenario"]]
+    assert table.rows[0][5] == f"{np.median(miss):.1f}"
     assert len(list((tmp_path / "missions").glob("*.toml"))) == 8
     control = tomllib.loads((tmp_path / "missions" / "robust-0000-control.toml").read_text())
     full = tomllib.loads((tmp_path / "missions" / "robust-0000.toml").read_text())

@@ -7,7 +7,9 @@ every navigator on ``paper-clean`` and ``paper-anomaly`` at the scenario seed, w
 the multi-destination loop ``paper-multi`` for the figure; ``--seeds`` seeded repeats of the
 Table 1-2 runs; and ``--runs`` seeded runs of attention-dr and gradient-2d on ``paper-multi`` for
 the §4.3 statistics; (3) write the acceptance targets (measured, PASS/FAIL), Tables 1, 2 and their
-seed repeats, the §4.3 statistics (Markdown + CSV), the figures (PNG) and ``report.html``.
+seed repeats, the §4.3 statistics (Markdown + CSV), the figures (PNG) and ``report.html``; beyond
+the paper, a small world robustness section (``--world-missions``,
+`geomagnav.experiments.robustness.world_report`).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import typer
 from geomagnav.errors import ConfigError, ModelFileError
 from geomagnav.experiments import io
 from geomagnav.experiments.report import Figure, write_report
+from geomagnav.experiments.robustness import REPORT_WORLD_MISSIONS, world_report
 from geomagnav.experiments.stats import as_float, summarize
 from geomagnav.experiments.sweep import Task, check_backend, run_tasks
 from geomagnav.experiments.tables import (MULTI_METRICS, TABLE_TITLES, Table, multi_table,
@@ -325,12 +328,15 @@ def write_outputs(root: Path, tasks: dict[str, list[Task]], results: dict[str, d
 def reproduce(out: str | Path = "results", runs: int = 50, *, seeds: int = 10,
               backend: str = "processes", workers: int | None = None,
               scheduler: str | None = None, model: Path | None = None, retrain: bool = False,
-              extras: bool = True, progress: bool = True) -> ReproduceOutcome:
+              extras: bool = True, progress: bool = True,
+              world_missions: int = REPORT_WORLD_MISSIONS) -> ReproduceOutcome:
     """Run the reproduction into ``out`` (see the module docstring); returns what it wrote."""
     if runs < 2:
         raise ConfigError(f"--runs must be >= 2 for a confidence interval, got {runs}")
     if seeds < 0:
         raise ConfigError(f"--seeds must be >= 0, got {seeds}")
+    if world_missions < 0:
+        raise ConfigError(f"--world-missions must be >= 0, got {world_missions}")
     cores = check_backend(backend, scheduler, workers)
     t0 = time.perf_counter()
     root = io.output_dir(out)
@@ -344,8 +350,14 @@ def reproduce(out: str | Path = "results", runs: int = 50, *, seeds: int = 10,
                                  scheduler=scheduler, progress=progress, desc="reproduce")
     t_runs = time.perf_counter()
     tables, figs = write_outputs(root, tasks, results, runs)
-    seconds = {"model": t_model - t0, "runs": t_runs - t_model,
-               "outputs": time.perf_counter() - t_runs}
+    t_outputs = time.perf_counter()
+    if world_missions:
+        world_tables, world_figs = world_report(root, world_missions, 0, methods, model_dir,
+                                                backend=backend, workers=workers,
+                                                scheduler=scheduler, progress=progress)
+        tables, figs = tables + world_tables, figs + world_figs
+    seconds = {"model": t_model - t0, "runs": t_runs - t_model, "outputs": t_outputs - t_runs,
+               "world": time.perf_counter() - t_outputs}
     seconds["total"] = time.perf_counter() - t0
     details = [("package version", io.package_version()), ("model", model_how),
                ("runs", f"{len(everything)} ({resumed} resumed from {root / 'runs'})"),
@@ -380,11 +392,13 @@ def reproduce_command(
     retrain: Annotated[bool, typer.Option(help="train the model even if one is available")] = False,
     extras: Annotated[bool, typer.Option(help="also run the beyond-the-paper navigators")] = True,
     progress: Annotated[bool, typer.Option(help="show progress bars")] = True,
+    world_missions: Annotated[int, typer.Option(
+        min=0, help="world robustness missions for the report, beyond the paper (0: none)")] = REPORT_WORLD_MISSIONS,
 ) -> None:
     """Reproduce the paper's §4: Tables 1-2 (+ seed spread), §4.3 statistics, Figs 6-13, report.html."""
     outcome = reproduce(out, runs, seeds=seeds, backend=backend, workers=workers,
                         scheduler=scheduler, model=model, retrain=retrain,
-                        extras=extras, progress=progress)
+                        extras=extras, progress=progress, world_missions=world_missions)
     for t in outcome.tables:
         typer.echo(t.markdown())
     typer.echo(f"wrote {len(outcome.tables)} tables, {len(outcome.figures)} figures and "

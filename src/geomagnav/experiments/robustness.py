@@ -15,8 +15,37 @@ Each mission is written as a scenario file ``OUT/missions/robust-XXXX.toml`` (re
 ``geomagnav run FILE``), with its control ``robust-XXXX-control.toml`` (the same route, noise and
 seed without the anomalies); every method flies every mission on the process pool of
 `geomagnav.experiments.sweep.run_tasks` (resumable). Reported per method: success rate (Wilson
-95% interval), the travelled distance over the straight line (reached missions only), and the
+95% interval), the travelled distance over the straight line (reached missions only), the
+median miss (the truth distance from the arrival to the destination, every mission), and the
 control's success rate.
+
+``--regions world`` (`world_mission`, files ``world-XXXX.toml``) flies missions over every ocean
+basin instead. Mission i is in region ``WORLD_REGIONS[i % 7]`` (paper, north-atlantic,
+south-atlantic, indian, north-pacific-west, north-pacific-east, south-pacific), and draws:
+
+- the truth field: with probability 1/3 another main-field model or epoch, uniformly one of
+  IGRF-14 at U(2021, 2029.9), WMM2025 at U(2025, 2029.9) and WMM2020 at U(2021, 2024.9); else
+  the training field, WMM2020 at 2021.0 (the file's ``[field] model`` and ``mission.epoch``);
+- start and destination uniform in one of the region's open-ocean boxes (`WORLD_REGIONS`,
+  chosen with probability proportional to its area in degrees²), 150-500 km apart. The boxes
+  are hand-chosen from well-known coordinates to hold no land and no island, so the whole
+  straight route, which stays inside its (convex) box, is over open water; the paper's region
+  (20-30°N, 130-140°E) is kept as the paper has it, and there start and destination keep
+  `ISLAND_CLEARANCE_KM` from the centres of its islands (`ISLANDS`: the Daito islands,
+  Okinotorishima) and of Kikaijima and Yakushima just outside it. A route is drawn again when a
+  point of it (every 5 km, `geomagnav.experiments.scenario.route_points`) is more than
+  `ZONE_HALF_WIDTH_DEG` from the central meridian of its UTM zone (the zone of the route's
+  midpoint; the hemisphere likewise), or when the truth field's main-field H there is under
+  6000 nT (NOAA's blackout and caution zones; this happens south of Australia);
+- anomalies: none with probability 1/5; else, each independently, a peaks box (probability 1/2)
+  and 0-2 seamount dipoles as above, a storm (probability 3/10: an `ExternalDisturbance` of
+  dBx = -U(50, 300) nT, dBy and dBz up to ±20% and ±30% of it, onset U(0.5, 24) h after the
+  start), and (probability 1/4) a seamount dipole right under the start or the destination
+  (even odds) whose moment is scaled so that |ΔB| there is U(120, 600) nT;
+- sensor noise as above.
+
+Reported per region and method and per truth-field group ("training field" or "other
+model/epoch") and method, with the controls; `WORLD_METHODS` by default, oracle included.
 """
 
 from __future__ import annotations
@@ -33,7 +62,7 @@ import typer
 
 from geomagnav.errors import InputError
 from geomagnav.experiments import io
-from geomagnav.experiments.stats import success_rate, summarize
+from geomagnav.experiments.stats import as_float, success_rate, summarize
 from geomagnav.experiments.sweep import Task, check_backend, resolve_mission, run_tasks
 from geomagnav.experiments.tables import Table, method_label
 
@@ -41,6 +70,41 @@ REGION_LAT = (20.0, 30.0)
 REGION_LON = (130.0, 140.0)
 LEG_KM = (150.0, 500.0)
 DEFAULT_METHODS = ("attention-dr", "gradient-2d", "evolutionary", "broyden", "signature", "mpc")
+WORLD_METHODS = (*DEFAULT_METHODS, "oracle")
+REGION_SETS = ("paper", "world")
+REPORT_WORLD_MISSIONS = 14  # two per region in `geomagnav reproduce`'s report
+
+Box = tuple[float, float, float, float]  # lat_min, lat_max, lon_min, lon_max (deg, lon in -180..180)
+# Open-ocean boxes per region: no land and no island inside (see the module docstring).
+WORLD_REGIONS: dict[str, tuple[Box, ...]] = {
+    "paper": ((*REGION_LAT, *REGION_LON),),
+    "north-atlantic": ((25.0, 40.0, -60.0, -35.0),  # between Bermuda (64.8°W) and the Azores (31.2°W)
+                       (45.0, 55.0, -40.0, -20.0)),  # Newfoundland to Ireland
+    "south-atlantic": ((-35.0, -22.0, -30.0, -8.0),  # south of Trindade, north of Tristan da Cunha
+                       (-50.0, -42.0, -40.0, -15.0)),  # north of South Georgia, west of Gough
+    "indian": ((-35.0, -22.0, 68.0, 100.0),  # east of Rodrigues, north of Amsterdam Island
+               (-15.0, -5.0, 75.0, 95.0),  # between Chagos (72.5°E) and the Cocos (96.8°E)
+               (-60.0, -44.0, 100.0, 140.0)),  # south of Australia, west of Tasmania
+    "north-pacific-west": ((30.0, 42.0, 150.0, 175.0),),  # east of Japan, south of the Kurils
+    "north-pacific-east": ((15.0, 30.0, -150.0, -125.0),  # east of Hawaii, west of Clarion
+                           (35.0, 50.0, -160.0, -135.0)),
+    "south-pacific": ((-45.0, -30.0, -125.0, -90.0),  # south of Easter Island, west of Juan Fernández
+                      (-20.0, -5.0, -125.0, -100.0)),  # east of the Marquesas, west of Galápagos
+}
+# Islands in or next to the paper's box (lat, lon of their centres).
+ISLANDS = ((25.93, 131.30), (25.85, 131.23), (24.47, 131.18),  # Kita-, Minami-, Oki-Daito
+           (20.42, 136.08),  # Okinotorishima
+           (28.32, 129.98), (30.35, 130.53))  # Kikaijima, Yakushima
+ISLAND_CLEARANCE_KM = 40.0
+ZONE_HALF_WIDTH_DEG = 3.0  # a UTM zone's own band: 6° of longitude about its central meridian
+TRAINING_FIELD = ("wmm2020", 2021.0)
+OTHER_FIELDS = (("igrf14", (2021.0, 2029.9)), ("wmm2025", (2025.0, 2029.9)), ("wmm2020", (2021.0, 2024.9)))
+OTHER_FIELD_SHARE = 1.0 / 3.0
+NO_ANOMALY_SHARE = 0.2
+STORM_PROBABILITY = 0.3
+ENDPOINT_PROBABILITY = 0.25
+ENDPOINT_NT = (120.0, 600.0)
+MAX_DRAWS = 10_000
 
 
 def _toml_value(v: Any) -> str:
@@ -76,18 +140,8 @@ def _route_point(rng: np.random.Generator, a, b) -> tuple[float, float]:
     return (a[0] + t * (b[0] - a[0]) + rng.normal(0, 0.3), a[1] + t * (b[1] - a[1]) + rng.normal(0, 0.3))
 
 
-def random_mission(index: int, seed: int) -> dict[str, Any]:
-    """The scenario mapping of robustness mission ``index`` (see the module docstring)."""
-    from geomagnav.geo import UTMProjection
-
-    rng = np.random.default_rng(np.random.SeedSequence([seed, index]))
-    while True:
-        a = (rng.uniform(*REGION_LAT), rng.uniform(*REGION_LON))
-        b = (rng.uniform(*REGION_LAT), rng.uniform(*REGION_LON))
-        zone = _utm_zone(0.5 * (a[1] + b[1]))
-        e, n = UTMProjection(zone, True, "intl").forward(np.array([a[0], b[0]]), np.array([a[1], b[1]]))
-        if LEG_KM[0] <= math.hypot(e[1] - e[0], n[1] - n[0]) / 1000.0 <= LEG_KM[1]:
-            break
+def _route_anomalies(rng: np.random.Generator, a, b) -> list[dict[str, Any]]:
+    """A peaks box (probability 1/2) and 0-2 induced dipoles near the route a → b."""
     anomalies: list[dict[str, Any]] = []
     if rng.random() < 0.5:
         c, half = _route_point(rng, a, b), rng.uniform(0.5, 1.5, size=2)
@@ -101,6 +155,22 @@ def random_mission(index: int, seed: int) -> dict[str, Any]:
                           "seafloor_depth_m": rng.uniform(1000.0, 5000.0),
                           "burial_depth_m": rng.uniform(500.0, 3000.0),
                           "moment": float(np.exp(rng.uniform(np.log(5e11), np.log(2e13))))})
+    return anomalies
+
+
+def random_mission(index: int, seed: int) -> dict[str, Any]:
+    """The scenario mapping of robustness mission ``index`` (see the module docstring)."""
+    from geomagnav.geo import UTMProjection
+
+    rng = np.random.default_rng(np.random.SeedSequence([seed, index]))
+    while True:
+        a = (rng.uniform(*REGION_LAT), rng.uniform(*REGION_LON))
+        b = (rng.uniform(*REGION_LAT), rng.uniform(*REGION_LON))
+        zone = _utm_zone(0.5 * (a[1] + b[1]))
+        e, n = UTMProjection(zone, True, "intl").forward(np.array([a[0], b[0]]), np.array([a[1], b[1]]))
+        if LEG_KM[0] <= math.hypot(e[1] - e[0], n[1] - n[0]) / 1000.0 <= LEG_KM[1]:
+            break
+    anomalies = _route_anomalies(rng, a, b)
     sigma = rng.uniform(0.0, 5.0)
     return {
         "name": f"robust-{index:04d}",
@@ -117,30 +187,197 @@ def random_mission(index: int, seed: int) -> dict[str, Any]:
     }
 
 
+def _wrap_lon(lon):
+    """Longitude(s) wrapped to [-180, 180) degrees."""
+    return (lon + 180.0) % 360.0 - 180.0
+
+
+def _km(a, b) -> float:
+    """Great-circle distance (km, spherical Earth of radius 6371 km) between (lat, lon) points."""
+    la1, lo1, la2, lo2 = map(math.radians, (*a, *b))
+    h = math.sin((la2 - la1) / 2) ** 2 + math.cos(la1) * math.cos(la2) * math.sin((lo2 - lo1) / 2) ** 2
+    return 2 * 6371.0 * math.asin(math.sqrt(h))
+
+
+def truth_group(doc: dict[str, Any]) -> str:
+    """"training field" when a mission flies WMM2020 at 2021.0, else "other model/epoch"."""
+    same = (doc["field"]["model"], doc["mission"]["epoch"]) == TRAINING_FIELD
+    return "training field" if same else "other model/epoch"
+
+
+def route_ok(a, b, region: str, model, epoch: float) -> dict[str, Any] | None:
+    """The ``[projection]`` table of the route a → b if it passes the world benchmark's tests
+    (open water, length, UTM zone width, H >= 6000 nT along it; module docstring), else None."""
+    from geomagnav.experiments.scenario import route_points
+    from geomagnav.field.models import CAUTION_H_NT
+    from geomagnav.geo import UTMProjection
+
+    if region == "paper" and any(_km(p, c) < ISLAND_CLEARANCE_KM for p in (a, b) for c in ISLANDS):
+        return None
+    mid_lat, mid_lon = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
+    zone, northern = _utm_zone(_wrap_lon(mid_lon)), mid_lat >= 0.0
+    proj = UTMProjection(zone, northern, "intl")
+    e, n = proj.forward(np.array([a[0], b[0]]), np.array([a[1], b[1]]))
+    if not LEG_KM[0] <= math.hypot(e[1] - e[0], n[1] - n[0]) / 1000.0 <= LEG_KM[1]:
+        return None
+    lat, lon = route_points(proj, (a, b))
+    if np.max(np.abs(_wrap_lon(lon - proj.central_meridian))) > ZONE_HALF_WIDTH_DEG:
+        return None
+    bx, by, _ = model.xyz(lat, lon, 0.0, epoch)
+    if np.min(np.hypot(bx, by)) < CAUTION_H_NT:
+        return None
+    return {"zone": zone, "northern": northern, "ellipsoid": "intl"}
+
+
+def _in_box(rng: np.random.Generator, box: Box) -> tuple[float, float]:
+    return float(rng.uniform(box[0], box[1])), float(rng.uniform(box[2], box[3]))
+
+
+def _endpoint_dipole(rng: np.random.Generator, point, model_name: str, epoch: float) -> dict[str, Any]:
+    """A seamount dipole under ``point`` whose |ΔB| at ``point`` (sea level) is drawn from
+    ``ENDPOINT_NT``: the induced dipole's field is linear in its moment."""
+    from geomagnav.field import DipoleAnomaly, GeomagneticField, get_model
+
+    doc = {"type": "dipole", "lat": point[0], "lon": point[1],
+           "seafloor_depth_m": rng.uniform(1000.0, 5000.0), "burial_depth_m": rng.uniform(500.0, 3000.0),
+           "moment": 1e12}
+    unit = GeomagneticField(get_model(model_name), [DipoleAnomaly(**{k: v for k, v in doc.items()
+                                                                     if k != "type"})]).anomalies[0]
+    size = math.hypot(*unit.delta_xyz(point[0], point[1], 0.0, epoch))
+    return {**doc, "moment": float(1e12 * rng.uniform(*ENDPOINT_NT) / size)}
+
+
+def world_mission(index: int, seed: int) -> dict[str, Any]:
+    """The scenario mapping of world robustness mission ``index`` (see the module docstring)."""
+    from geomagnav.field import get_model
+
+    rng = np.random.default_rng(np.random.SeedSequence([seed, index]))
+    region = mission_region(index, "world")
+    if rng.random() < OTHER_FIELD_SHARE:
+        model_name, years = OTHER_FIELDS[int(rng.integers(len(OTHER_FIELDS)))]
+        epoch = float(rng.uniform(*years))
+    else:
+        model_name, epoch = TRAINING_FIELD
+    model = get_model(model_name)
+    boxes = WORLD_REGIONS[region]
+    area = np.array([(b[1] - b[0]) * (b[3] - b[2]) for b in boxes])
+    for _ in range(MAX_DRAWS):
+        box = boxes[int(rng.choice(len(boxes), p=area / area.sum()))]
+        a, b = _in_box(rng, box), _in_box(rng, box)
+        projection = route_ok(a, b, region, model, epoch)
+        if projection is not None:
+            break
+    else:
+        raise InputError(f"no route in region {region!r} passed the tests in {MAX_DRAWS} draws")
+    anomalies: list[dict[str, Any]] = []
+    if rng.random() >= NO_ANOMALY_SHARE:
+        anomalies = _route_anomalies(rng, a, b)
+        if rng.random() < STORM_PROBABILITY:
+            dbx = -rng.uniform(50.0, 300.0)
+            anomalies.append({"type": "external", "amplitude": [dbx, 0.2 * dbx * rng.uniform(-1, 1),
+                                                                0.3 * dbx * rng.uniform(-1, 1)],
+                              "onset": epoch + rng.uniform(0.5, 24.0) / 8766.0})
+        if rng.random() < ENDPOINT_PROBABILITY:
+            anomalies.append(_endpoint_dipole(rng, a if rng.random() < 0.5 else b, model_name, epoch))
+    sigma = rng.uniform(0.0, 5.0)
+    kinds = ", ".join(sorted({x["type"] for x in anomalies})) or "no"
+    return {
+        "name": f"world-{index:04d}",
+        "description": f"world robustness mission {index} (seed {seed}), region {region}, truth field "
+                       f"{model_name} at {epoch:.3f}: {len(anomalies)} random anomalies ({kinds}), "
+                       f"random sensor noise",
+        "seed": seed + index,
+        "mission": {"start": {"lat": a[0], "lon": a[1]}, "waypoints": [{"lat": b[0], "lon": b[1]}],
+                    "epoch": epoch, "epsilon": 0.02, "max_iterations": 300},
+        "field": {"model": model_name},
+        "projection": projection,
+        "sensors": {"magnetometer_noise_nt": [sigma] * 3, "heading_noise_deg": rng.uniform(0.0, 2.0),
+                    "speed_sigma": rng.uniform(0.0, 0.03)},
+        "anomaly": anomalies,
+    }
+
+
+def mission_region(index: int, regions: str) -> str:
+    """The region of mission ``index``: "paper", or for ``world`` the round-robin of
+    `WORLD_REGIONS`."""
+    return "paper" if regions == "paper" else list(WORLD_REGIONS)[index % len(WORLD_REGIONS)]
+
+
 def _rate_cell(recs: Sequence[dict[str, Any]]) -> str:
     p, lo, hi = success_rate(r["reached"] for r in recs)
     return f"{100 * p:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}]"
 
 
+def _ratios(recs: Sequence[dict[str, Any]], straight: Sequence[float]) -> list[float]:
+    return [r["distance_km"] / s for r, s in zip(recs, straight) if r["reached"]]
+
+
+def _median_cell(values: Sequence[float], digits: int = 3) -> str:
+    finite = [v for v in values if v is not None and math.isfinite(v)]
+    return f"{np.median(finite):.{digits}f}" if finite else "—"
+
+
 def robustness_table(results: dict[str, list[dict[str, Any]]], straight: Sequence[float],
                      control: dict[str, list[dict[str, Any]]] | None = None) -> Table:
-    """Per method: success rate with its Wilson 95% CI, the distance over the straight line, and
-    (with ``control``) the success rate on the same routes and noise without the anomalies."""
+    """Per method: success rate with its Wilson 95% CI, the distance over the straight line, the
+    median miss, and (with ``control``) the success rate on the same routes and noise without
+    the anomalies."""
     rows = []
     for m, recs in results.items():
-        ratio = [r["distance_km"] / s for r, s in zip(recs, straight) if r["reached"]]
+        ratio = _ratios(recs, straight)
         st = summarize(ratio)
         rows.append((method_label(m), str(len(recs)), _rate_cell(recs),
-                     f"{st.mean:.3f} ± {st.std:.3f}" if st.n > 1 else "—",
-                     f"{np.median(ratio):.3f}" if ratio else "—",
+                     f"{st.mean:.3f} ± {st.std:.3f}" if st.n > 1 else "—", _median_cell(ratio),
+                     _median_cell([as_float(r.get("miss_km")) for r in recs], 1),
                      *((_rate_cell(control[m]),) if control else ())))
     header = ("Method", "Missions", "Success rate [95% CI]", "Distance / straight line (mean ± std)",
-              "Median ratio", *(("Success without the anomalies [95% CI]",) if control else ()))
+              "Median ratio", "Median miss (km)",
+              *(("Success without the anomalies [95% CI]",) if control else ()))
     return Table("robustness", "Robustness: random missions, random anomalies, sensor noise",
                  header, tuple(rows),
                  ("Distance ratio over reached missions only; success = F(M_k) <= ε within 300 steps.",
+                  "Miss: the truth distance from the arrival to the destination (UTM), every mission.",
                   "Without the anomalies: the same routes, noise and seeds with the anomalies removed "
                   "(what the anomalies cost, apart from the route's geometry)."))
+
+
+def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[float],
+                 docs: Sequence[dict[str, Any]], control: dict[str, list[dict[str, Any]]] | None = None,
+                 name: str = "robustness-world") -> tuple[Table, Table]:
+    """Two tables over world missions ``docs``: per region and method (then every region), and
+    per truth-field group and method; cells as `robustness_table`'s, medians for the ratio."""
+    regions = [mission_region(i, "world") for i in range(len(docs))]
+    groups = [truth_group(d) for d in docs]
+    header = ("Method", "Missions", "Success rate [95% CI]", "Median distance / straight line",
+              "Median miss (km)", *(("Success without the anomalies [95% CI]",) if control else ()))
+    clean = sum(not d["anomaly"] for d in docs)
+    same = " (their control is the same mission)" if control else ""
+    notes = (f"{len(docs)} missions, {clean} of them without anomalies{same}; success = F(M_k) <= ε "
+             "within 300 steps; distance ratio over reached missions, miss (truth distance from the "
+             "arrival to the destination, UTM) over every mission.",
+             "Truth field: the training field is WMM2020 at 2021.0 (what the learned navigators were "
+             "trained and calibrated on); other: IGRF-14, WMM2025 or WMM2020 at another epoch.")
+
+    def rows(labels: Sequence[str], order: Sequence[str]) -> tuple[tuple[str, ...], ...]:
+        out = []
+        for label in order:
+            pick = [i for i, x in enumerate(labels) if x == label or label == "all"]
+            if not pick:
+                continue
+            for m, recs in results.items():
+                mine = [recs[i] for i in pick]
+                out.append((label, method_label(m), str(len(pick)), _rate_cell(mine),
+                            _median_cell(_ratios(mine, [straight[i] for i in pick])),
+                            _median_cell([as_float(r.get("miss_km")) for r in mine], 1),
+                            *((_rate_cell([control[m][i] for i in pick]),) if control else ())))
+        return tuple(out)
+
+    by_region = Table(name, "World robustness: per ocean region (random missions, anomalies, noise)",
+                      ("Region", *header), rows(regions, [*WORLD_REGIONS, "all"]), notes)
+    by_field = Table(f"{name}-fields", "World robustness: per truth field (main-field model and epoch)",
+                     ("Truth field", *header), rows(groups, ["training field", "other model/epoch"]),
+                     notes)
+    return by_region, by_field
 
 
 def plot_robustness(path: Path, results: dict[str, list[dict[str, Any]]], straight: Sequence[float],
@@ -167,8 +404,7 @@ def plot_robustness(path: Path, results: dict[str, list[dict[str, Any]]], straig
         a1.set_xticks(range(len(methods)), [method_label(m) for m in methods], rotation=20)
         a1.set_ylabel("success rate (%)")
         a1.set_ylim(0, 105)
-        ratios = [[r["distance_km"] / s for r, s in zip(results[m], straight) if r["reached"]] or [np.nan]
-                  for m in methods]
+        ratios = [_ratios(results[m], straight) or [np.nan] for m in methods]
         a2.boxplot(ratios, showfliers=True)
         a2.set_xticks(range(1, len(methods) + 1), [method_label(m) for m in methods], rotation=20)
         a2.axhline(1.0, color="k", ls="--", lw=1)
@@ -178,12 +414,54 @@ def plot_robustness(path: Path, results: dict[str, list[dict[str, Any]]], straig
         return F.save(fig, path)
 
 
-def write_missions(root: Path, missions: int, seed: int, control: bool = True
+def plot_world(path: Path, results: dict[str, list[dict[str, Any]]], docs: Sequence[dict[str, Any]]) -> Path:
+    """Success rate (%) per region and per truth-field group (rows) and method (columns), as
+    annotated heat maps."""
+    from geomagnav.experiments import figures as F
+
+    plt = F.plt
+    methods = list(results)
+    panels = []
+    for labels, order in (([mission_region(i, "world") for i in range(len(docs))], [*WORLD_REGIONS, "all"]),
+                          ([truth_group(d) for d in docs], ["training field", "other model/epoch"])):
+        order = [g for g in order if g == "all" or g in labels]
+        grid = np.array([[100 * success_rate(r["reached"] for i, r in enumerate(results[m])
+                                             if g in ("all", labels[i]))[0] for m in methods]
+                         for g in order])
+        counts = [len(labels) if g == "all" else labels.count(g) for g in order]
+        panels.append((grid, [f"{g} ({n})" for g, n in zip(order, counts)]))
+    with plt.rc_context({**F.STYLE, "axes.grid": False}):
+        fig, axes = plt.subplots(2, 1, figsize=(1.1 * len(methods) + 3, 6.8), layout="constrained",
+                                 gridspec_kw={"height_ratios": [len(panels[0][1]), len(panels[1][1])]})
+        for ax, (grid, labels) in zip(axes, panels):
+            im = ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=100, aspect="auto")
+            for (r, c), v in np.ndenumerate(grid):
+                ax.text(c, r, "—" if np.isnan(v) else f"{v:.0f}", ha="center", va="center", fontsize=8)
+            ax.set_yticks(range(len(labels)), labels)
+            ax.set_xticks(range(len(methods)), [method_label(m) for m in methods], rotation=20)
+        fig.colorbar(im, ax=axes, label="success rate (%)", shrink=0.8)
+        fig.suptitle(f"World robustness over {len(docs)} random missions: success rate (%)")
+        return F.save(fig, path)
+
+
+def mission_docs(missions: int, seed: int, regions: str = "paper") -> list[dict[str, Any]]:
+    """The scenario mappings of missions 0..``missions``-1 of ``seed`` for ``regions``."""
+    if regions not in REGION_SETS:
+        raise InputError(f"unknown --regions {regions!r}; available: {', '.join(REGION_SETS)}")
+    make = random_mission if regions == "paper" else world_mission
+    return [make(i, seed) for i in range(missions)]
+
+
+def write_missions(root: Path, missions: int, seed: int, control: bool = True, regions: str = "paper"
                    ) -> dict[str, list[tuple[str, str | None]]]:
     """Write missions 0..``missions``-1 of ``seed`` (and, with ``control``, each without its
     anomalies, suffix ``-control``) to ``root/missions``; suffix → [(path, content hash)]."""
-    docs = [random_mission(i, seed) for i in range(missions)]
-    variants = {"": docs}
+    return _write_docs(root, mission_docs(missions, seed, regions), control)
+
+
+def _write_docs(root: Path, docs: Sequence[dict[str, Any]], control: bool
+                ) -> dict[str, list[tuple[str, str | None]]]:
+    variants = {"": list(docs)}
     if control:
         variants["-control"] = [{**d, "name": d["name"] + "-control", "anomaly": []} for d in docs]
     return {suffix: [resolve_mission(str(io.atomic_write_text(io.safe_path(root, f"missions/{d['name']}.toml"),
@@ -191,48 +469,103 @@ def write_missions(root: Path, missions: int, seed: int, control: bool = True
             for suffix, group in variants.items()}
 
 
-def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
-                   methods: Sequence[str] = DEFAULT_METHODS, backend: str = "processes",
-                   workers: int | None = None, progress: bool = True,
-                   scheduler: str | None = None, control: bool = True) -> tuple[Table, Path]:
-    """Write the missions, fly every method on each (and, with ``control``, on the same missions
-    without their anomalies), and write the table and the figure."""
-    from geomagnav.experiments.reproduce import (LEARNED, ensure_model, model_context, model_overrides,
-                                                 registered_navigators, straight_line_km)
+def _check_methods(methods: Sequence[str]) -> None:
+    from geomagnav.experiments.reproduce import registered_navigators
 
-    if missions < 1:
-        raise InputError(f"--missions must be >= 1, got {missions}")
     unknown = [m for m in methods if m not in registered_navigators()]
     if unknown:
         raise InputError(f"unknown method {unknown[0]!r}; available: {', '.join(registered_navigators())}")
-    cores = check_backend(backend, scheduler, workers)
-    root = io.output_dir(out)
-    model_dir = None
-    if any(m in LEARNED for m in methods):
-        model_dir, _ = ensure_model(root, None, False, cores)
+
+
+def fly(root: Path, docs: Sequence[dict[str, Any]], seed: int, methods: Sequence[str],
+        model_dir: str | None, control: bool = True, *, backend: str = "processes",
+        workers: int | None = None, scheduler: str | None = None, progress: bool = True,
+        desc: str = "robustness") -> tuple[dict[str, dict[str, list[dict[str, Any]]]], list[float]]:
+    """Write ``docs`` (and their controls) as mission files under ``root`` and fly every method on
+    each; returns (suffix → method → results in mission order, the missions' straight lines)."""
+    from geomagnav.experiments.reproduce import LEARNED, model_context, model_overrides, straight_line_km
+
     ctx = model_context(model_dir)
     tasks: dict[str, dict[str, list[Task]]] = {}
-    for suffix, files in write_missions(root, missions, seed, control).items():
+    for suffix, files in _write_docs(root, docs, control).items():
         tasks[suffix] = {m: [Task(path, m, seed + i, model_overrides(m, model_dir),
                                   scenario_sha256=sha, context=ctx if m in LEARNED else None)
                              for i, (path, sha) in enumerate(files)] for m in methods}
     straight = [straight_line_km(t.scenario) for t in tasks[""][methods[0]]]
     everything = [t for per in tasks.values() for ts in per.values() for t in ts]
     results, _ = run_tasks(everything, root, backend=backend, workers=workers,
-                           scheduler=scheduler, progress=progress, desc="robustness")
+                           scheduler=scheduler, progress=progress, desc=desc)
     per = {s: {m: [results[t.key] for t in ts] for m, ts in group.items()} for s, group in tasks.items()}
-    table = robustness_table(per[""], straight, per.get("-control"))
-    io.atomic_write_text(root / "robustness.md", table.markdown())
-    io.atomic_write_text(root / "robustness.csv", table.csv())
-    fig = plot_robustness(root / "robustness.png", per[""], straight, per.get("-control"))
-    return table, fig
+    return per, straight
+
+
+def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
+                   methods: Sequence[str] = DEFAULT_METHODS, backend: str = "processes",
+                   workers: int | None = None, progress: bool = True,
+                   scheduler: str | None = None, control: bool = True, regions: str = "paper"
+                   ) -> tuple[list[Table], Path]:
+    """Write the missions, fly every method on each (and, with ``control``, on the same missions
+    without their anomalies), and write the tables and the figure: ``robustness.*`` for the
+    paper's region, ``robustness-world.*`` and ``robustness-world-fields.*`` for ``world``."""
+    from geomagnav.experiments.reproduce import LEARNED, ensure_model
+
+    if missions < 1:
+        raise InputError(f"--missions must be >= 1, got {missions}")
+    docs = mission_docs(missions, seed, regions)
+    _check_methods(methods)
+    cores = check_backend(backend, scheduler, workers)
+    root = io.output_dir(out)
+    model_dir = None
+    if any(m in LEARNED for m in methods):
+        model_dir, _ = ensure_model(root, None, False, cores)
+    per, straight = fly(root, docs, seed, methods, model_dir, control, backend=backend,
+                        workers=workers, scheduler=scheduler, progress=progress)
+    if regions == "paper":
+        tables = [robustness_table(per[""], straight, per.get("-control"))]
+        fig = plot_robustness(root / "robustness.png", per[""], straight, per.get("-control"))
+    else:
+        tables = list(world_tables(per[""], straight, docs, per.get("-control")))
+        fig = plot_world(root / "robustness-world.png", per[""], docs)
+    for table in tables:
+        io.atomic_write_text(root / f"{table.name}.md", table.markdown())
+        io.atomic_write_text(root / f"{table.name}.csv", table.csv())
+    return tables, fig
+
+
+def world_report(root: Path, missions: int, seed: int, methods: Sequence[str], model_dir: str | None,
+                 *, backend: str = "processes", workers: int | None = None,
+                 scheduler: str | None = None, progress: bool = True) -> tuple[list[Table], list[Any]]:
+    """The world robustness section of ``geomagnav reproduce``: ``missions`` world missions flown
+    by the `WORLD_METHODS` among ``methods`` (without the controls, which would double its time),
+    into ``root`` (missions/, runs/, tables/, figures/); returns its two tables and one figure
+    (`report.Figure`)."""
+    from geomagnav.experiments.report import Figure
+
+    chosen = [m for m in WORLD_METHODS if m in methods]
+    docs = mission_docs(missions, seed, "world")
+    per, straight = fly(root, docs, seed, chosen, model_dir, False, backend=backend, workers=workers,
+                        scheduler=scheduler, progress=progress, desc="world robustness")
+    label = (f"beyond the paper, {missions} missions of seed {seed}; `geomagnav bench robustness "
+             f"--regions world` flies 100 and their controls")
+    tables = [Table(t.name, f"{t.title} ({label})", t.header, t.rows, t.notes)
+              for t in world_tables(per[""], straight, docs, None, "world-robustness")]
+    for t in tables:
+        io.atomic_write_text(root / "tables" / f"{t.name}.md", t.markdown())
+        io.atomic_write_text(root / "tables" / f"{t.name}.csv", t.csv())
+    path = plot_world(root / "figures" / "world_robustness.png", per[""], docs)
+    return tables, [Figure("world-robustness", path, f"World robustness ({label}): success rate per "
+                           f"ocean region and per truth field, with anomalies.")]
 
 
 def bench_command(
     name: Annotated[str, typer.Argument(help="benchmark to run: robustness")],
     missions: Annotated[int, typer.Option(min=1, help="random missions")] = 100,
     seed: Annotated[int, typer.Option(min=0, help="seed of mission 0 (mission i uses seed + i)")] = 0,
-    methods: Annotated[Optional[str], typer.Option(help="comma-separated navigators")] = None,
+    regions: Annotated[str, typer.Option(
+        help="paper (20-30°N 130-140°E) or world (every ocean basin, round-robin)")] = "paper",
+    methods: Annotated[Optional[str], typer.Option(
+        help="comma-separated navigators [default: paper: attention-dr, gradient-2d, evolutionary, "
+             "broyden, signature, mpc; world: the same and oracle]")] = None,
     out: Annotated[Path, typer.Option(help="output directory")] = Path("results/robustness"),
     backend: Annotated[str, typer.Option(help="serial, processes or dask")] = "processes",
     workers: Annotated[Optional[int], typer.Option(min=1, help="worker processes")] = None,
@@ -244,9 +577,12 @@ def bench_command(
     """Benchmarks beyond the paper; robustness: success rate and distance on random missions."""
     if name != "robustness":
         raise InputError(f"unknown benchmark {name!r}; available: robustness")
-    chosen = tuple(m.strip() for m in methods.split(",") if m.strip()) if methods else DEFAULT_METHODS
+    default = DEFAULT_METHODS if regions == "paper" else WORLD_METHODS
+    chosen = tuple(m.strip() for m in methods.split(",") if m.strip()) if methods else default
     t0 = time.perf_counter()
-    table, fig = run_robustness(out, missions, seed, chosen, backend, workers, progress, scheduler,
-                                control)
-    typer.echo(table.markdown())
-    typer.echo(f"wrote {fig} and {fig.with_suffix('.md')} in {time.perf_counter() - t0:.1f} s")
+    tables, fig = run_robustness(out, missions, seed, chosen, backend, workers, progress, scheduler,
+                                 control, regions)
+    for table in tables:
+        typer.echo(table.markdown())
+    typer.echo(f"wrote {fig} and {', '.join(f'{t.name}.md' for t in tables)} in "
+               f"{time.perf_counter() - t0:.1f} s")

@@ -1,0 +1,151 @@
+"""The world robustness benchmark: its mission sampler (regions, open water, UTM zone width, NOAA
+zones, truth fields, anomalies, seeding) and a tiny end-to-end run."""
+
+import json
+import math
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from geomagnav.errors import InputError
+from geomagnav.experiments.reproduce import straight_line_km
+from geomagnav.experiments.robustness import (ENDPOINT_NT, ISLAND_CLEARANCE_KM, ISLANDS, LEG_KM,
+                                              OTHER_FIELDS, WORLD_REGIONS, ZONE_HALF_WIDTH_DEG, _km,
+                                              mission_docs, mission_region, route_ok, run_robustness,
+                                              scenario_toml, truth_group, world_mission)
+from geomagnav.experiments.scenario import load_scenario, route_points
+from geomagnav.field import get_model
+
+PNG = b"\x89PNG\r\n\x1a\n"
+MISSIONS = 70  # ten per region
+
+
+@pytest.fixture(scope="module")
+def docs():
+    return mission_docs(MISSIONS, 0, "world")
+
+
+def _box_of(point, region):
+    return [b for b in WORLD_REGIONS[region] if b[0] <= point[0] <= b[1] and b[2] <= point[1] <= b[3]]
+
+
+def _ends(doc):
+    m = doc["mission"]
+    return (m["start"]["lat"], m["start"]["lon"]), (m["waypoints"][0]["lat"], m["waypoints"][0]["lon"])
+
+
+def test_regions_are_round_robin_over_every_basin_and_routes_stay_in_one_open_water_box(docs):
+    assert list(WORLD_REGIONS) == ["paper", "north-atlantic", "south-atlantic", "indian",
+                                   "north-pacific-west", "north-pacific-east", "south-pacific"]
+    assert WORLD_REGIONS["paper"] == ((20.0, 30.0, 130.0, 140.0),)
+    for i, doc in enumerate(docs):
+        region = mission_region(i, "world")
+        assert region == list(WORLD_REGIONS)[i % 7] and f"region {region}," in doc["description"]
+        a, b = _ends(doc)
+        assert abs(a[0]) <= 60 and abs(b[0]) <= 60
+        assert set(_box_of(a, region)) & set(_box_of(b, region)), (i, a, b)  # one convex box
+        if region == "paper":
+            assert all(_km(p, c) >= ISLAND_CLEARANCE_KM for p in (a, b) for c in ISLANDS)
+    assert mission_region(3, "paper") == "paper"
+
+
+def test_routes_fit_their_utm_zone_and_avoid_noaa_zones(tmp_path, docs):
+    for doc in docs[:21]:
+        path = tmp_path / f"{doc['name']}.toml"
+        path.write_text(scenario_toml(doc))
+        sc = load_scenario(path)
+        a, b = _ends(doc)
+        assert doc["projection"]["northern"] == (a[0] + b[0] >= 0)
+        assert LEG_KM[0] <= straight_line_km(str(path)) <= LEG_KM[1]
+        lat, lon = route_points(sc.projection, [a, b])
+        off = (lon - sc.projection.central_meridian + 180.0) % 360.0 - 180.0
+        assert np.max(np.abs(off)) <= ZONE_HALF_WIDTH_DEG
+        assert sc.route_h_nt() >= 6000.0
+
+
+def test_route_ok_refuses_caution_zones_wide_routes_and_islands():
+    wmm = get_model("wmm2020")
+    assert route_ok((-59.0, 130.0), (-57.5, 131.0), "indian", wmm, 2021.0) is None  # H < 6000 nT
+    assert route_ok((-49.0, 122.0), (-47.5, 123.0), "indian", wmm, 2021.0) == {
+        "zone": 51, "northern": False, "ellipsoid": "intl"}
+    assert route_ok((50.0, -40.0), (50.5, -34.5), "north-atlantic", wmm, 2021.0) is None  # 5.5° wide
+    assert route_ok((50.0, -41.5), (51.5, -37.0), "north-atlantic", wmm, 2021.0) is not None
+    assert route_ok((25.9, 131.25), (24.0, 133.5), "paper", wmm, 2021.0) is None  # on the Daito islands
+    assert route_ok((25.9, 132.5), (24.0, 133.5), "paper", wmm, 2021.0) is not None
+    assert route_ok((30.0, -40.0), (30.1, -40.1), "north-atlantic", wmm, 2021.0) is None  # too short
+
+
+def test_truth_fields_and_anomaly_kinds_are_drawn_and_recorded(docs):
+    groups = [truth_group(d) for d in docs]
+    assert 0.15 < groups.count("other model/epoch") / len(docs) < 0.55
+    for doc, group in zip(docs, groups):
+        model, epoch = doc["field"]["model"], doc["mission"]["epoch"]
+        if group == "other model/epoch":
+            low, high = dict(OTHER_FIELDS)[model]
+            assert low <= epoch <= high and (model, epoch) != ("wmm2020", 2021.0)
+            assert get_model(model).valid_from <= epoch < get_model(model).valid_to
+        else:
+            assert (model, epoch) == ("wmm2020", 2021.0)
+        assert f"truth field {model} at {epoch:.3f}" in doc["description"]
+    kinds = {a["type"] for d in docs for a in d["anomaly"]}
+    assert kinds == {"peaks", "dipole", "external"}
+    assert any(not d["anomaly"] for d in docs) and sum(bool(d["anomaly"]) for d in docs) > MISSIONS / 2
+    storms = [a for d in docs for a in d["anomaly"] if a["type"] == "external"]
+    assert all(a["amplitude"][0] < 0 for a in storms)
+
+
+def test_an_anomaly_on_the_start_or_destination_exceeds_100_nt_there(tmp_path, docs):
+    found = 0
+    for doc in docs:
+        ends = _ends(doc)
+        on_end = [a for a in doc["anomaly"] if a["type"] == "dipole" and (a["lat"], a["lon"]) in ends]
+        if not on_end:
+            continue
+        found += 1
+        path = tmp_path / f"{doc['name']}.toml"
+        path.write_text(scenario_toml(doc))
+        sc = load_scenario(path)
+        point = (on_end[0]["lat"], on_end[0]["lon"])
+        total = sc.field.xyz(*point, 0.0, sc.spec.epoch)
+        main = sc.field.model.xyz(*point, 0.0, sc.spec.epoch)
+        assert math.hypot(*(t - m for t, m in zip(total, main))) >= ENDPOINT_NT[0] > 100.0
+    assert found >= 5
+
+
+def test_missions_are_seeded_per_index_and_seed():
+    a = world_mission(9, 4)
+    assert a == world_mission(9, 4) and a["seed"] == 13
+    assert world_mission(10, 4) != a and world_mission(9, 5) != a
+    assert mission_docs(3, 4, "world")[2] == world_mission(2, 4)
+    with pytest.raises(InputError, match="unknown --regions 'moon'"):
+        mission_docs(1, 0, "moon")
+
+
+def test_tiny_world_benchmark_writes_region_and_truth_field_tables(tmp_path):
+    tables, fig = run_robustness(tmp_path, missions=7, methods=("gradient-2d", "oracle"),
+                                 backend="serial", progress=False, regions="world")
+    by_region, by_field = tables
+    assert fig.name == "robustness-world.png" and fig.read_bytes().startswith(PNG)
+    assert [r[0] for r in by_region.rows] == [r for r in [*WORLD_REGIONS, "all"] for _ in range(2)]
+    assert all(r[2] == "1" for r in by_region.rows[:-2]) and by_region.rows[-1][2] == "7"
+    assert {r[0] for r in by_field.rows} <= {"training field", "other model/epoch"}
+    oracle = by_region.rows[-1]
+    assert oracle[1] == "oracle" and oracle[3].startswith("100.0%") and "%" in oracle[6]
+    for t in tables:
+        assert (tmp_path / f"{t.name}.md").read_text() == t.markdown()
+    assert len(list((tmp_path / "missions").glob("world-*.toml"))) == 14
+    saved = tomllib.loads((tmp_path / "missions" / "world-0003.toml").read_text())
+    assert saved == json.loads(json.dumps({k: v for k, v in world_mission(3, 0).items() if v != []}))
+    runs = [json.loads(f.read_text())["result"] for f in (tmp_path / "runs").glob("*.json")]
+    assert len(runs) == 28 and all({"miss_km", "straight_km", "fallback_steps"} <= set(r) for r in runs)
+
+
+def test_bench_command_rejects_unknown_regions_in_one_line(tmp_path):
+    done = subprocess.run([str(Path(sys.executable).parent / "geomagnav"), "bench", "robustness",
+                           "--regions", "moon", "--out", str(tmp_path)], capture_output=True, text=True)
+    assert done.returncode == 2
+    assert done.stderr == "error: unknown --regions 'moon'; available: paper, world\n"
