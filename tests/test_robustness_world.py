@@ -112,7 +112,7 @@ def test_an_anomaly_on_the_start_or_destination_exceeds_100_nt_there(tmp_path, d
         point = (on_end[0]["lat"], on_end[0]["lon"])
         total = sc.field.xyz(*point, 0.0, sc.spec.epoch)
         main = sc.field.model.xyz(*point, 0.0, sc.spec.epoch)
-        assert math.hypot(*(t - m for t, m in zip(total, main))) >= ENDPOINT_NT[0] > 100.0
+        assert math.hypot(*(t - m for t, m in zip(total, main))) >= ENDPOINT_NT[0] - 1e-6 > 100.0
     assert found >= 5
 
 

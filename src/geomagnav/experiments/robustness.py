@@ -41,7 +41,8 @@ south-atlantic, indian, north-pacific-west, north-pacific-east, south-pacific), 
   and 0-2 seamount dipoles as above, a storm (probability 3/10: an `ExternalDisturbance` of
   dBx = -U(50, 300) nT, dBy and dBz up to ±20% and ±30% of it, onset U(0.5, 24) h after the
   start), and (probability 1/4) a seamount dipole right under the start or the destination
-  (even odds) whose moment is scaled so that |ΔB| there is U(120, 600) nT;
+  (even odds) whose moment is scaled so that |ΔB| there, of all the mission's anomalies
+  together, is U(120, 600) nT (or more, where the others alone exceed that);
 - sensor noise as above.
 
 Reported per region and method and per truth-field group ("training field" or "other
@@ -65,6 +66,7 @@ from geomagnav.experiments import io
 from geomagnav.experiments.stats import as_float, success_rate, summarize
 from geomagnav.experiments.sweep import Task, check_backend, resolve_mission, run_tasks
 from geomagnav.experiments.tables import Table, method_label
+from geomagnav.field.anomalies import HOURS_PER_YEAR
 
 REGION_LAT = (20.0, 30.0)
 REGION_LON = (130.0, 140.0)
@@ -233,18 +235,28 @@ def _in_box(rng: np.random.Generator, box: Box) -> tuple[float, float]:
     return float(rng.uniform(box[0], box[1])), float(rng.uniform(box[2], box[3]))
 
 
-def _endpoint_dipole(rng: np.random.Generator, point, model_name: str, epoch: float) -> dict[str, Any]:
-    """A seamount dipole under ``point`` whose |ΔB| at ``point`` (sea level) is drawn from
-    ``ENDPOINT_NT``: the induced dipole's field is linear in its moment."""
-    from geomagnav.field import DipoleAnomaly, GeomagneticField, get_model
+def _endpoint_dipole(rng: np.random.Generator, point, model_name: str, epoch: float,
+                     others: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """A seamount dipole under ``point`` whose moment makes the anomalies' total |ΔB| there (sea
+    level, at ``epoch``, with ``others``) a draw T from ``ENDPOINT_NT``: the induced dipole's
+    ΔB is k·u, linear in its moment, so |o + k·u| = T is a quadratic in k (o: the others' ΔB).
+    Where no k >= 0 solves it, every k gives more than T, and k = T / |u| is taken."""
+    from geomagnav.field import DipoleAnomaly, GeomagneticField, anomalies_from_config, get_model
 
     doc = {"type": "dipole", "lat": point[0], "lon": point[1],
            "seafloor_depth_m": rng.uniform(1000.0, 5000.0), "burial_depth_m": rng.uniform(500.0, 3000.0),
-           "moment": 1e12}
-    unit = GeomagneticField(get_model(model_name), [DipoleAnomaly(**{k: v for k, v in doc.items()
-                                                                     if k != "type"})]).anomalies[0]
-    size = math.hypot(*unit.delta_xyz(point[0], point[1], 0.0, epoch))
-    return {**doc, "moment": float(1e12 * rng.uniform(*ENDPOINT_NT) / size)}
+           "moment": 1.0}
+    model = get_model(model_name)
+    field = GeomagneticField(model, [*anomalies_from_config(list(others)),
+                                     DipoleAnomaly(**{k: v for k, v in doc.items() if k != "type"})])
+    at = (point[0], point[1], 0.0, epoch)
+    u = np.array(field.anomalies[-1].delta_xyz(*at))
+    o = np.array(field.xyz(*at)) - np.array(model.xyz(*at)) - u
+    target = rng.uniform(*ENDPOINT_NT)
+    uu, ou = float(u @ u), float(o @ u)
+    disc = ou * ou - uu * (float(o @ o) - target * target)
+    k = (-ou + math.sqrt(disc)) / uu if disc >= 0.0 else -1.0
+    return {**doc, "moment": float(k if k > 0.0 else target / math.sqrt(uu))}
 
 
 def world_mission(index: int, seed: int) -> dict[str, Any]:
@@ -276,9 +288,10 @@ def world_mission(index: int, seed: int) -> dict[str, Any]:
             dbx = -rng.uniform(50.0, 300.0)
             anomalies.append({"type": "external", "amplitude": [dbx, 0.2 * dbx * rng.uniform(-1, 1),
                                                                 0.3 * dbx * rng.uniform(-1, 1)],
-                              "onset": epoch + rng.uniform(0.5, 24.0) / 8766.0})
+                              "onset": epoch + rng.uniform(0.5, 24.0) / HOURS_PER_YEAR})
         if rng.random() < ENDPOINT_PROBABILITY:
-            anomalies.append(_endpoint_dipole(rng, a if rng.random() < 0.5 else b, model_name, epoch))
+            anomalies.append(_endpoint_dipole(rng, a if rng.random() < 0.5 else b, model_name, epoch,
+                                              anomalies))
     sigma = rng.uniform(0.0, 5.0)
     kinds = ", ".join(sorted({x["type"] for x in anomalies})) or "no"
     return {
