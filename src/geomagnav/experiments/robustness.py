@@ -577,8 +577,8 @@ def bench_command(
     regions: Annotated[str, typer.Option(
         help="paper (20-30°N 130-140°E) or world (every ocean basin, round-robin)")] = "paper",
     methods: Annotated[Optional[str], typer.Option(
-        help="comma-separated navigators [default: paper: attention-dr, gradient-2d, evolutionary, "
-             "broyden, signature, mpc; world: the same and oracle]")] = None,
+        help="comma-separated navigators (default, those registered of: paper: attention-dr, "
+             "gradient-2d, evolutionary, broyden, signature, mpc; world: the same and oracle)")] = None,
     out: Annotated[Path, typer.Option(help="output directory")] = Path("results/robustness"),
     backend: Annotated[str, typer.Option(help="serial, processes or dask")] = "processes",
     workers: Annotated[Optional[int], typer.Option(min=1, help="worker processes")] = None,
@@ -590,8 +590,14 @@ def bench_command(
     """Benchmarks beyond the paper; robustness: success rate and distance on random missions."""
     if name != "robustness":
         raise InputError(f"unknown benchmark {name!r}; available: robustness")
-    default = DEFAULT_METHODS if regions == "paper" else WORLD_METHODS
-    chosen = tuple(m.strip() for m in methods.split(",") if m.strip()) if methods else default
+    if methods:
+        chosen = tuple(m.strip() for m in methods.split(",") if m.strip())
+    else:
+        from geomagnav.experiments.reproduce import registered_navigators
+
+        registered = registered_navigators()
+        chosen = tuple(m for m in (DEFAULT_METHODS if regions == "paper" else WORLD_METHODS)
+                       if m in registered)
     t0 = time.perf_counter()
     tables, fig = run_robustness(out, missions, seed, chosen, backend, workers, progress, scheduler,
                                  control, regions)
