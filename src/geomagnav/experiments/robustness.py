@@ -560,7 +560,7 @@ def world_report(root: Path, missions: int, seed: int, methods: Sequence[str], m
                         scheduler=scheduler, progress=progress, desc="world robustness")
     label = (f"beyond the paper, {missions} missions of seed {seed}; `geomagnav bench robustness "
              f"--regions world` flies 100 and their controls")
-    tables = [Table(t.name, f"{t.title} ({label})", t.header, t.rows, t.notes)
+    tables = [Table(t.name, f"{t.title}; {label}", t.header, t.rows, t.notes)
               for t in world_tables(per[""], straight, docs, None, "world-robustness")]
     for t in tables:
         io.atomic_write_text(root / "tables" / f"{t.name}.md", t.markdown())
