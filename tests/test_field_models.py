@@ -1,4 +1,4 @@
-"""Main-field models against NOAA/IAGA published values, wmm-calculator and geomaglib."""
+"""Main-field models against NOAA/IAGA published values, wmm-calculator, wmmhr and geomaglib."""
 
 from __future__ import annotations
 
@@ -107,6 +107,42 @@ def test_agrees_with_wmm_calculator(model_name, cof, random_points):
     assert db.max() <= 1e-3
 
 
+def test_wmmhr2025_agrees_with_wmmhr():
+    """Degree 133 against NOAA's wmmhr package on its MilSpec altitudes (-1 km to 1900 km).
+
+    Latitudes stop 0.1° short of the poles, where wmmhr (geomaglib's Legendre functions) loses
+    digits: its dP/dθ divides by sin θ, and it moves points within ~0.002° of the south pole to
+    the north pole. Ours is checked there by continuity (`test_poles_are_finite_and_continuous`).
+    """
+    wmmhr = pytest.importorskip("wmmhr")
+    rng = np.random.default_rng(20250101)
+    n = 1200
+    lat, lon = rng.uniform(-89.9, 89.9, n), rng.uniform(-180.0, 360.0, n)
+    alt_km, year = rng.uniform(-1.0, 1900.0, n), rng.uniform(2025.0, 2030.0, n)
+    ref = wmmhr.wmmhr_calc()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref.setup_time(dyear=year)
+        ref.setup_env(lat, lon, alt_km, unit="km", msl=False)
+        want = ref.get_all()
+    got = get_model("wmmhr2025").xyz(lat, lon, alt_km * 1e3, year)
+    db = np.sqrt(sum((g - want[k]) ** 2 for g, k in zip(got, ("x", "y", "z"))))
+    assert db.max() <= 1e-6
+
+
+def test_wmmhr2025_file_and_validity():
+    m = get_model("wmmhr2025")
+    assert (m.valid_from, m.valid_to, m.nmax) == (2025.0, 2030.0, 133)
+    (c,) = read_cof(Path(str(DATA / "WMMHR2025.COF")))
+    n = np.repeat(np.arange(134), np.arange(1, 135))  # degree of each flat (n, m) index
+    assert np.all(c.dg[n > 15] == 0.0) and np.all(c.dh[n > 15] == 0.0)  # static crust
+    assert np.any(c.dg[n == 15] != 0.0)
+    with pytest.raises(InputError, match="outside wmmhr2025's validity"):
+        m.xyz(0.0, 0.0, 0.0, 2030.0)
+    with pytest.warns(BlackoutWarning):
+        m(85.9, 139.3, 0.0, 2025.0)  # near the north magnetic dip pole, as for WMM2025
+
+
 def _geomaglib_igrf(lat, lon, alt_km, year):
     """IGRF-14 through geomaglib's own loader, Legendre functions and summation."""
     from geomaglib import legendre, magmath, sh_loader, sh_vars, util
@@ -180,10 +216,12 @@ def test_scalars_and_arrays_agree():
     assert e.vector().shape == (2, 2, 5)
 
 
-def test_poles_are_finite_and_continuous():
-    m = get_model("wmm2020")
+@pytest.mark.parametrize("name", ["wmm2020", "wmmhr2025"])
+def test_poles_are_finite_and_continuous(name):
+    m = get_model(name)
+    t = m.valid_from
     for lat in (90.0, -90.0):
-        at, near = np.array(m.xyz(lat, 0.0, 0.0, 2021.0)), np.array(m.xyz(lat - np.sign(lat) * 1e-7, 0.0, 0.0, 2021.0))
+        at, near = np.array(m.xyz(lat, 0.0, 0.0, t)), np.array(m.xyz(lat - np.sign(lat) * 1e-7, 0.0, 0.0, t))
         assert np.all(np.isfinite(at)) and np.abs(at - near).max() < 1e-2
 
 
@@ -221,9 +259,9 @@ def test_outside_validity_allowed_explicitly():
 
 
 def test_registry():
-    assert available_models() == ("wmm2020", "wmm2025", "igrf14")
+    assert available_models() == ("wmm2020", "wmm2025", "igrf14", "wmmhr2025")
     assert get_model("IGRF14") is get_model("igrf14")
-    with pytest.raises(InputError, match="known: wmm2020, wmm2025, igrf14"):
+    with pytest.raises(InputError, match="known: wmm2020, wmm2025, igrf14, wmmhr2025"):
         get_model("emm2017")
 
 

@@ -192,7 +192,7 @@ def field_command(
     lat: Annotated[float, typer.Option("--lat", help="Geodetic latitude, degrees [-90, 90].")],
     lon: Annotated[float, typer.Option("--lon", help="Longitude, degrees [-180, 360].")],
     epoch: Annotated[float, typer.Option("--epoch", help="Decimal year, e.g. 2021.0.")],
-    model: Annotated[str, typer.Option("--model", help="wmm2020, wmm2025 or igrf14.")] = "wmm2020",
+    model: Annotated[str, typer.Option("--model", help="wmm2020, wmm2025, igrf14 or wmmhr2025.")] = "wmm2020",
     alt: Annotated[float, typer.Option("--alt", help="Metres above the WGS84 ellipsoid.")] = 0.0,
     anomalies: Annotated[
         Optional[Path], typer.Option(

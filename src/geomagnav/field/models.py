@@ -1,4 +1,8 @@
-"""Main-field models B_m of eq 1-2: WMM2020 (the paper's), WMM2025 and IGRF-14.
+"""Main-field models B_m of eq 1-2: WMM2020 (the paper's), WMM2025, IGRF-14 and WMMHR2025.
+
+WMMHR2025 (NOAA's high-resolution WMM) runs to degree 133: degrees 1-15 are the core field
+with its secular variation, 16-133 the static crustal field (`geomagnav.field.anomalies`
+offers that band alone as an anomaly, ``type = "crust"``).
 
 Units: latitude, longitude in degrees (geodetic, WGS84), altitude in metres above the
 WGS84 ellipsoid, time in decimal years; returned Bx, By, Bz in nT (north, east, down).
@@ -333,6 +337,7 @@ _REGISTRY: dict[str, tuple[str, float]] = {
     "wmm2020": ("WMM2020.COF", 2025.0),
     "wmm2025": ("WMM2025.COF", 2030.0),
     "igrf14": ("IGRF14.COF", 2030.0),
+    "wmmhr2025": ("WMMHR2025.COF", 2030.0),
 }
 
 
@@ -349,7 +354,7 @@ def _load(name: str, allow_outside_validity: bool) -> SphericalHarmonicModel:
 
 
 def get_model(name: str, allow_outside_validity: bool = False) -> MainFieldModel:
-    """The named main-field model (cached): "wmm2020", "wmm2025" or "igrf14"."""
+    """The named main-field model (cached): "wmm2020", "wmm2025", "igrf14" or "wmmhr2025"."""
     key = str(name).strip().lower()
     if key not in _REGISTRY:
         raise InputError(f"unknown field model {name!r}; known: {', '.join(available_models())}")
