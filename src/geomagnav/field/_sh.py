@@ -63,6 +63,79 @@ def _pick(a, i):
 
 
 @njit(cache=True)
+def _point_xyz(lat_deg, lon_deg, hgt, g, h, nmax, ra, rb, sq, sect, rr):  # pragma: no cover - compiled
+    """(Bx, By, Bz) in nT at one geodetic point for coefficients g, h up to degree nmax.
+
+    rr is scratch of length ≥ nmax + 1 (filled with (a/r)^(n+2)).
+    """
+    e2 = WGS84_F * (2.0 - WGS84_F)
+    deg = np.pi / 180.0
+    phi = lat_deg * deg
+    lam = lon_deg * deg
+    sin_phi = np.sin(phi)
+    cos_phi = np.cos(phi)
+    # geodetic -> geocentric spherical (WMM MAG_GeodeticToSpherical)
+    rc = WGS84_A_KM / np.sqrt(1.0 - e2 * sin_phi * sin_phi)
+    xp = (rc + hgt) * cos_phi
+    zp = (rc * (1.0 - e2) + hgt) * sin_phi
+    r = np.sqrt(xp * xp + zp * zp)
+    x = zp / r  # cos(colatitude) = sin(geocentric latitude)
+    u = xp / r  # sin(colatitude) = cos(geocentric latitude)
+    ar = GEOMAG_REF_RADIUS_KM / r
+    rr[0] = ar * ar
+    for n in range(1, nmax + 1):
+        rr[n] = rr[n - 1] * ar  # (a/r)^(n+2)
+    cos_l1 = np.cos(lam)
+    sin_l1 = np.sin(lam)
+    b_r = 0.0
+    b_t = 0.0  # Σ rr·(g cos + h sin)·dP/dθ
+    b_p = 0.0
+    # m = 0: zonal terms of B_r (dP_n^0/dθ is taken in the m = 1 column)
+    p2 = 0.0
+    p1 = 1.0
+    for n in range(1, nmax + 1):
+        kk = n * (n + 1) // 2
+        p = ra[kk] * x * p1 - rb[kk] * p2
+        b_r += rr[n] * (n + 1) * g[kk] * p
+        p2 = p1
+        p1 = p
+    cos_m = 1.0
+    sin_m = 0.0
+    q_mm = 1.0
+    for m in range(1, nmax + 1):
+        c = cos_m * cos_l1 - sin_m * sin_l1
+        sin_m = sin_m * cos_l1 + cos_m * sin_l1
+        cos_m = c
+        if m > 1:
+            q_mm *= sect[m] * u
+        q2 = 0.0
+        q1 = 0.0
+        for n in range(m, nmax + 1):
+            kk = n * (n + 1) // 2 + m
+            if n == m:
+                q = q_mm
+            else:
+                q = ra[kk] * x * q1 - rb[kk] * q2
+            dp = n * x * q - sq[kk] * q1  # dP_n^m/dθ with Q = P/sinθ
+            a_nm = g[kk] * cos_m + h[kk] * sin_m
+            b_r += rr[n] * (n + 1) * a_nm * u * q
+            b_t += rr[n] * a_nm * dp
+            b_p += rr[n] * m * (g[kk] * sin_m - h[kk] * cos_m) * q
+            if m == 1:
+                # dP_n^0/dθ = −√(n(n+1)/2)·P_n^1
+                b_t -= rr[n] * g[kk - 1] * np.sqrt(0.5 * n * (n + 1)) * u * q
+            q2 = q1
+            q1 = q
+    # geocentric NED: X' = −B_θ = Σ(...)dP/dθ, Y' = B_λ, Z' = −B_r
+    xs = b_t
+    zs = -b_r
+    # rotate by ψ = φ_c − φ (MAG_RotateMagneticVector)
+    cos_psi = u * cos_phi + x * sin_phi
+    sin_psi = x * cos_phi - u * sin_phi
+    return xs * cos_psi - zs * sin_psi, b_p, xs * sin_psi + zs * cos_psi
+
+
+@njit(cache=True)
 def synth_xyz(lat, lon, alt_km, year, epochs, g_tab, h_tab, dg_tab, dh_tab, nmax_seg,
               ra, rb, sq, sect, out):  # pragma: no cover - compiled
     """Fill out[i] = (Bx, By, Bz) in nT for every point i.
@@ -73,14 +146,11 @@ def synth_xyz(lat, lon, alt_km, year, epochs, g_tab, h_tab, dg_tab, dh_tab, nmax
     n_pts = out.shape[0]
     n_seg = epochs.shape[0]
     size = g_tab.shape[1]
-    nmax_all = sect.shape[0] - 1
     g = np.zeros(size)
     h = np.zeros(size)
-    rr = np.zeros(nmax_all + 1)
-    e2 = WGS84_F * (2.0 - WGS84_F)
-    deg = np.pi / 180.0
+    rr = np.zeros(sect.shape[0])
     prev_t = np.nan
-    nmax = nmax_all
+    nmax = sect.shape[0] - 1
     for i in range(n_pts):
         t = _pick(year, i)
         if t != prev_t:
@@ -93,69 +163,21 @@ def synth_xyz(lat, lon, alt_km, year, epochs, g_tab, h_tab, dg_tab, dh_tab, nmax
                 h[j] = h_tab[k, j] + dt * dh_tab[k, j]
             nmax = nmax_seg[k]
             prev_t = t
-        phi = _pick(lat, i) * deg
-        lam = _pick(lon, i) * deg
-        hgt = _pick(alt_km, i)
-        sin_phi = np.sin(phi)
-        cos_phi = np.cos(phi)
-        # geodetic -> geocentric spherical (WMM MAG_GeodeticToSpherical)
-        rc = WGS84_A_KM / np.sqrt(1.0 - e2 * sin_phi * sin_phi)
-        xp = (rc + hgt) * cos_phi
-        zp = (rc * (1.0 - e2) + hgt) * sin_phi
-        r = np.sqrt(xp * xp + zp * zp)
-        x = zp / r  # cos(colatitude) = sin(geocentric latitude)
-        u = xp / r  # sin(colatitude) = cos(geocentric latitude)
-        ar = GEOMAG_REF_RADIUS_KM / r
-        rr[0] = ar * ar
-        for n in range(1, nmax + 1):
-            rr[n] = rr[n - 1] * ar  # (a/r)^(n+2)
-        cos_l1 = np.cos(lam)
-        sin_l1 = np.sin(lam)
-        b_r = 0.0
-        b_t = 0.0  # Σ rr·(g cos + h sin)·dP/dθ
-        b_p = 0.0
-        # m = 0: zonal terms of B_r (dP_n^0/dθ is taken in the m = 1 column)
-        p2 = 0.0
-        p1 = 1.0
-        for n in range(1, nmax + 1):
-            kk = n * (n + 1) // 2
-            p = ra[kk] * x * p1 - rb[kk] * p2
-            b_r += rr[n] * (n + 1) * g[kk] * p
-            p2 = p1
-            p1 = p
-        cos_m = 1.0
-        sin_m = 0.0
-        q_mm = 1.0
-        for m in range(1, nmax + 1):
-            c = cos_m * cos_l1 - sin_m * sin_l1
-            sin_m = sin_m * cos_l1 + cos_m * sin_l1
-            cos_m = c
-            if m > 1:
-                q_mm *= sect[m] * u
-            q2 = 0.0
-            q1 = 0.0
-            for n in range(m, nmax + 1):
-                kk = n * (n + 1) // 2 + m
-                if n == m:
-                    q = q_mm
-                else:
-                    q = ra[kk] * x * q1 - rb[kk] * q2
-                dp = n * x * q - sq[kk] * q1  # dP_n^m/dθ with Q = P/sinθ
-                a_nm = g[kk] * cos_m + h[kk] * sin_m
-                b_r += rr[n] * (n + 1) * a_nm * u * q
-                b_t += rr[n] * a_nm * dp
-                b_p += rr[n] * m * (g[kk] * sin_m - h[kk] * cos_m) * q
-                if m == 1:
-                    # dP_n^0/dθ = −√(n(n+1)/2)·P_n^1
-                    b_t -= rr[n] * g[kk - 1] * np.sqrt(0.5 * n * (n + 1)) * u * q
-                q2 = q1
-                q1 = q
-        # geocentric NED: X' = −B_θ = Σ(...)dP/dθ, Y' = B_λ, Z' = −B_r
-        xs = b_t
-        zs = -b_r
-        # rotate by ψ = φ_c − φ (MAG_RotateMagneticVector)
-        cos_psi = u * cos_phi + x * sin_phi
-        sin_psi = x * cos_phi - u * sin_phi
-        out[i, 0] = xs * cos_psi - zs * sin_psi
-        out[i, 1] = b_p
-        out[i, 2] = xs * sin_psi + zs * cos_psi
+        out[i, 0], out[i, 1], out[i, 2] = _point_xyz(
+            _pick(lat, i), _pick(lon, i), _pick(alt_km, i), g, h, nmax, ra, rb, sq, sect, rr
+        )
+
+
+@njit(cache=True)
+def synth_xyz_static(lat, lon, alt_km, g, h, ra, rb, sq, sect, out):  # pragma: no cover - compiled
+    """Fill out[i] = (Bx, By, Bz) in nT for fixed coefficients g, h (no time dependence).
+
+    lat, lon (deg), alt_km are 1-D arrays of length N or 1 (broadcast); the degree is
+    ``sect.shape[0] - 1`` (the tables of `recursion_tables`).
+    """
+    rr = np.zeros(sect.shape[0])
+    nmax = sect.shape[0] - 1
+    for i in range(out.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = _point_xyz(
+            _pick(lat, i), _pick(lon, i), _pick(alt_km, i), g, h, nmax, ra, rb, sq, sect, rr
+        )
