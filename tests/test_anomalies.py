@@ -14,6 +14,7 @@ from geomagnav.errors import ConfigError, InputError
 from geomagnav.field import (
     Anomaly,
     BlackoutWarning,
+    CrustAnomaly,
     DipoleAnomaly,
     ExternalDisturbance,
     GeomagneticField,
@@ -189,6 +190,105 @@ def test_external_disturbance_in_time_and_space():
 # --- the total field (eq 1) ----------------------------------------------------------------
 
 
+# --- the real crust (WMMHR2025, degrees 16-133) ---------------------------------------------
+
+
+def _random_points(n, seed):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-89.9, 89.9, n), rng.uniform(-180.0, 360.0, n), rng.uniform(-11e3, 400e3, n)
+
+
+def test_crust_is_wmmhr_degree_133_minus_degree_15():
+    wmmhr = pytest.importorskip("wmmhr")
+    lat, lon, alt_m = _random_points(400, 7)
+    full, core = wmmhr.wmmhr_calc(nmax=133), wmmhr.wmmhr_calc(nmax=15)
+    want = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for ref in (full, core):
+            ref.setup_time(dyear=2025.0)
+            ref.setup_env(lat, lon, alt_m / 1e3, unit="km", msl=False)
+            want.append(ref.get_all())
+    got = CrustAnomaly().delta_xyz(lat, lon, alt_m, 2021.0)
+    db = np.sqrt(sum((g - (want[0][k] - want[1][k])) ** 2 for g, k in zip(got, "xyz")))
+    assert db.max() <= 1e-6
+
+
+def test_crust_bands_sum_to_the_model():
+    lat, lon, alt_m = _random_points(300, 8)
+    bands = [CrustAnomaly(degrees=d, epoch=2027.5) for d in ((1, 15), (16, 60), (61, 133))]
+    total = np.sum([a.delta_xyz(lat, lon, alt_m, 2000.0) for a in bands], axis=0)
+    np.testing.assert_allclose(total, get_model("wmmhr2025").xyz(lat, lon, alt_m, 2027.5), rtol=0, atol=1e-6)
+
+
+def test_crust_is_static_and_its_epoch_only_moves_the_core_band():
+    crust = CrustAnomaly()
+    assert crust.config.epoch == 2025.0 and crust.config.degrees == (16, 133)
+    assert crust.delta_xyz(21.0, 134.0, 0.0, 2021.0) == crust.delta_xyz(21.0, 134.0, 0.0, 2099.0)
+    assert CrustAnomaly(epoch=2029.9).delta_xyz(21.0, 134.0, 0.0, 0.0) == crust.delta_xyz(21.0, 134.0, 0.0, 0.0)
+    core = [CrustAnomaly(degrees=(1, 15), epoch=t).delta_xyz(21.0, 134.0, 0.0, 0.0) for t in (2025.0, 2029.0)]
+    assert core[0] != core[1]
+
+
+def test_crust_scalars_and_arrays_agree():
+    crust = CrustAnomaly()
+    lat = np.array([[20.0, 21.5], [22.0, -60.0]])
+    bx, by, bz = crust.delta_xyz(lat, 134.0, -100.0, 2021.0)
+    assert bx.shape == (2, 2)
+    one = crust.delta_xyz(22.0, 134.0, -100.0, 2021.0)
+    assert all(isinstance(c, float) for c in one)
+    assert one == (bx[1, 0], by[1, 0], bz[1, 0])
+    assert all(math.isfinite(c) for c in crust.delta_xyz(90.0, 0.0, 0.0, 2021.0))
+
+
+def test_crust_box_hard_edge_and_taper():
+    free = CrustAnomaly()
+    hard = CrustAnomaly(lat_range=(20.0, 22.0), lon_range=(133.0, 135.0))
+    lat = np.array([19.999, 20.0, 21.0, 22.0, 22.001, 21.0])
+    lon = np.array([134.0, 134.0, 133.0, 134.0, 134.0, 135.001])
+    inside = np.array([False, True, True, True, False, False])
+    np.testing.assert_array_equal(np.array(hard.delta_xyz(lat, lon, 0.0, 2021.0))[:, ~inside], 0.0)
+    np.testing.assert_array_equal(np.array(hard.delta_xyz(lat, lon, 0.0, 2021.0))[:, inside],
+                                  np.array(free.delta_xyz(lat, lon, 0.0, 2021.0))[:, inside])
+    soft = CrustAnomaly(lat_range=(20.0, 22.0), lon_range=(133.0, 135.0), taper_deg=0.5)
+    lat = np.array([20.0, 20.25, 20.5, 21.0, 21.75])
+    ratio = np.array(soft.delta_xyz(lat, 134.0, 0.0, 2021.0)) / np.array(free.delta_xyz(lat, 134.0, 0.0, 2021.0))
+    np.testing.assert_allclose(ratio, np.broadcast_to([0.0, 0.5, 1.0, 1.0, 0.5], ratio.shape), atol=1e-12)
+
+
+def test_crust_box_across_the_antimeridian():
+    boxed = CrustAnomaly(lat_range=(-10.0, 10.0), lon_range=(170.0, 190.0))
+    assert boxed.delta_xyz(0.0, -175.0, 0.0, 2021.0) == CrustAnomaly().delta_xyz(0.0, -175.0, 0.0, 2021.0)
+    assert boxed.delta_xyz(0.0, -169.0, 0.0, 2021.0) == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize(("params", "message"), [
+    ({"degrees": (0, 133)}, "degrees must satisfy 1 <= n_min <= n_max <= 133"),
+    ({"degrees": (40, 20)}, "degrees must satisfy"),
+    ({"degrees": (16, 134)}, "degrees must satisfy"),
+    ({"degrees": (16,)}, "degrees: must be a list of 2"),
+    ({"epoch": 2024.5}, r"epoch must be in wmmhr2025's validity \[2025, 2030\)"),
+    ({"source": "wmm2020"}, "source: Input should be 'wmmhr2025'"),
+    ({"taper_deg": 0.1}, "taper_deg needs a box"),
+    ({"lat_range": (20.0, 21.0), "taper_deg": 0.6}, "at most half the box's narrowest side"),
+    ({"lat_range": (21.0, 20.0)}, "lat_range must satisfy"),
+    ({"colour": 1}, "colour: Extra inputs"),
+])
+def test_crust_config_errors(params, message):
+    with pytest.raises(ConfigError, match=message) as info:
+        CrustAnomaly(**params)
+    assert "\n" not in str(info.value)
+
+
+def test_crust_adds_to_any_main_field():
+    crust = CrustAnomaly()
+    for name in ("wmm2020", "igrf14"):
+        field = GeomagneticField(name, [crust])
+        total = np.array(field.xyz(21.0, 134.0, 0.0, 2021.0))
+        main = np.array(get_model(name).xyz(21.0, 134.0, 0.0, 2021.0))
+        np.testing.assert_allclose(total - main, crust.delta_xyz(21.0, 134.0, 0.0, 2021.0), atol=1e-9)
+
+
 def test_field_sums_anomalies_before_deriving_elements(wmm):
     anomalies = (PeaksAnomaly(), ExternalDisturbance(amplitude=(-100.0, 50.0, 30.0), onset=2020.9))
     field = GeomagneticField(wmm, anomalies)
@@ -300,9 +400,10 @@ def test_bad_evaluation_input():
 
 KEYS = ["type", "lat", "lon", "lat_range", "lon_range", "scale", "amplitude", "onset", "moment",
         "seafloor_depth_m", "burial_depth_m", "inclination", "declination", "epoch",
-        "main_phase_h", "recovery_h", "sc_fraction", "initial_phase_h", "junk"]
+        "main_phase_h", "recovery_h", "sc_fraction", "initial_phase_h", "degrees", "source",
+        "taper_deg", "junk"]
 VALUES = st.one_of(
-    st.sampled_from(["'peaks'", "'dipole'", "'external'", "'x'", "true", "nan", "inf", "-inf", "{}", "[]"]),
+    st.sampled_from(["'peaks'", "'dipole'", "'crust'", "'external'", "'wmmhr2025'", "[16, 40]", "'x'", "true", "nan", "inf", "-inf", "{}", "[]"]),
     st.floats(allow_nan=False, allow_infinity=False, width=32).map(repr),
     st.integers(-10**20, 10**20).map(str),
     st.lists(st.floats(-1e6, 1e6, allow_nan=False), max_size=4).map(lambda v: repr([float(x) for x in v])),
@@ -344,6 +445,10 @@ POSITIVE = st.floats(1e-3, 1e15)
                                "onset": st.floats(1900, 2100), "initial_phase_h": st.floats(0, 100),
                                "main_phase_h": POSITIVE, "recovery_h": POSITIVE,
                                "sc_fraction": st.floats(0, 1)}),
+        st.fixed_dictionaries({"type": st.just("crust"), "degrees": st.tuples(st.integers(1, 133),
+                                                                               st.integers(1, 133)),
+                               "epoch": st.floats(2025, 2029.99), "lat_range": st.tuples(LAT, LAT),
+                               "lon_range": st.tuples(LON, LON), "taper_deg": st.floats(0, 10)}),
     ),
     lat=LAT, lon=LON, alt=st.floats(-1e4, 1e6), year=st.floats(1900, 2100),
 )
@@ -351,7 +456,7 @@ def test_every_valid_anomaly_is_finite_everywhere(table, lat, lon, alt, year):
     try:
         (anomaly,) = anomalies_from_config([table])
     except ConfigError as err:
-        assert "range" in str(err) or "must be > 0" in str(err)  # reversed boxes, zero depth
+        assert any(k in str(err) for k in ("range", "must be > 0", "degrees", "taper_deg"))
         return
     try:
         delta = anomaly.delta_xyz(lat, lon, alt, year)

@@ -147,10 +147,12 @@ def test_read_toml_errors_name_the_file(tmp_path):
         assert str(info.value).startswith(f"{path}: ") and one_line(str(info.value))
 
 
-@pytest.mark.parametrize("name", ["anomalies/dipole-storm.toml", "anomalies/paper-peaks.toml"])
-def test_every_single_edit_of_a_shipped_anomaly_file(tmp_path, name):
+@pytest.mark.parametrize(("name", "edits"), [("anomalies/dipole-storm.toml", 200),
+                                             ("anomalies/paper-peaks.toml", 200),
+                                             ("anomalies/crust.toml", 150)])
+def test_every_single_edit_of_a_shipped_anomaly_file(tmp_path, name, edits):
     def ok(anomalies, op, path):
         return op != "extra" and all(all_finite(a.config.model_dump()) for a in anomalies)
 
     n, failures = edit_failures(tmp_path, shipped_toml(name), load_anomalies, ok)
-    assert n > 200 and failures == []
+    assert n > edits and failures == []

@@ -40,6 +40,19 @@ def test_shipped_scenarios_load_with_the_paper_settings():
     assert multi.spec.epsilon == (0.05,) * 4 and multi.spec.waypoints[-1] == (22.6, 132.9)
 
 
+@pytest.mark.parametrize("paper", ["paper-clean", "paper-anomaly", "paper-multi"])
+def test_crust_scenarios_are_the_paper_ones_plus_the_crust(paper):
+    from geomagnav.field import CrustAnomaly
+
+    plain, crust = load_scenario(paper), load_scenario(f"{paper}-crust")
+    a, b = plain.config.model_dump(), crust.config.model_dump()
+    assert b.pop("field") == {**a.pop("field"), "anomalies": "crust"}
+    for key in ("name", "description"):
+        assert b.pop(key).startswith(a.pop(key))
+    assert a == b
+    assert crust.field.anomalies == (*plain.field.anomalies, CrustAnomaly())
+
+
 def test_user_file_inline_and_file_anomalies(tmp_path):
     _write(tmp_path, '[[anomaly]]\ntype = "peaks"\n', "anom.toml")
     p = _write(tmp_path, MINIMAL.format(extra='[field]\nanomalies = "anom.toml"\n[[anomaly]]\ntype = "peaks"\n'))

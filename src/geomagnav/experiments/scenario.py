@@ -1,6 +1,7 @@
 """Scenario files: a mission, its field, vehicle, sensors and per-method settings, as TOML.
 
-A scenario is a shipped name (``paper-clean``, ``paper-anomaly``, ``paper-multi``: the files in
+A scenario is a shipped name (``paper-clean``, ``paper-anomaly``, ``paper-multi``, and each with
+``-crust``, the same mission over WMMHR2025's real crustal field: the files in
 ``geomagnav/scenarios/``) or the path of a user's own TOML file with the same schema. Unknown
 keys are rejected; every error is one line naming the file, the key and the problem.
 """

@@ -2,6 +2,7 @@
 
 from geomagnav.field.anomalies import (
     Anomaly,
+    CrustAnomaly,
     DipoleAnomaly,
     ExternalDisturbance,
     PeaksAnomaly,
@@ -31,6 +32,7 @@ __all__ = [
     "Anomaly",
     "PeaksAnomaly",
     "DipoleAnomaly",
+    "CrustAnomaly",
     "ExternalDisturbance",
     "load_anomalies",
     "anomalies_from_config",

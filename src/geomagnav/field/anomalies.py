@@ -2,17 +2,18 @@
 
 eq 1: F = B_m + B_e + B_d. ``B_m`` is a `MainFieldModel`; an `Anomaly` gives the vector
 offset (dBx, dBy, dBz) in nT (NED) that a crustal source (B_e: `PeaksAnomaly` of eq 41,
-`DipoleAnomaly`) or an external disturbance (B_d: `ExternalDisturbance`) adds at
-(lat, lon, alt_m, year). Several anomalies sum (`sum_delta_xyz`).
+`DipoleAnomaly`, the real crust of WMMHR2025 `CrustAnomaly`) or an external disturbance (B_d:
+`ExternalDisturbance`) adds at (lat, lon, alt_m, year). Several anomalies sum (`sum_delta_xyz`).
 
 A TOML file lists ``[[anomaly]]`` tables, each with a ``type`` key (``"peaks"``, ``"dipole"``,
-``"external"``) and that type's keys; unknown keys are rejected (`load_anomalies`).
+``"crust"``, ``"external"``) and that type's keys; unknown keys are rejected (`load_anomalies`).
 """
 
 from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, Union
@@ -27,6 +28,7 @@ from geomagnav.field.models import (  # the scalar checks shared with the model'
     MainFieldModel,
     _is_scalar,
     _valid_scalar_position,
+    get_model,
     validate_position,
 )
 
@@ -34,9 +36,11 @@ __all__ = [
     "Anomaly",
     "PeaksAnomaly",
     "DipoleAnomaly",
+    "CrustAnomaly",
     "ExternalDisturbance",
     "PeaksConfig",
     "DipoleConfig",
+    "CrustConfig",
     "ExternalConfig",
     "peaks",
     "storm_profile",
@@ -145,6 +149,25 @@ def _in_box(lat, lon, lat_range: Range | None, lon_range: Range | None):
     return inside
 
 
+def _taper(inside_deg, width_deg):
+    """Raised-cosine weight of a point ``inside_deg`` inside a box edge: 0 at the edge, 1 from
+    ``width_deg`` inwards (a hard edge, weight 1, when the width is 0)."""
+    if width_deg == 0.0:
+        return 1.0
+    return 0.5 - 0.5 * np.cos(np.pi * np.clip(inside_deg / width_deg, 0.0, 1.0))
+
+
+def _box_weight(lat, lon, lat_range: Range | None, lon_range: Range | None, taper_deg: float):
+    """Weight in [0, 1] of points in the inclusive lat/lon box (0 outside), tapered at its edges."""
+    weight = _in_box(lat, lon, lat_range, lon_range) * 1.0
+    if lat_range is not None:
+        weight = weight * _taper(np.minimum(lat - lat_range[0], lat_range[1] - lat), taper_deg)
+    if lon_range is not None:
+        east = (lon - lon_range[0]) % 360.0
+        weight = weight * _taper(np.minimum(east, lon_range[1] - lon_range[0] - east), taper_deg)
+    return weight
+
+
 class PeaksConfig(StrictModel):
     """eq 41 over a lat/lon box; the defaults are the paper's (§4.2)."""
 
@@ -182,6 +205,44 @@ class DipoleConfig(StrictModel):
         return self
 
 
+class CrustConfig(StrictModel):
+    """A band of degrees of a high-degree model, as a static crustal anomaly (B_e of eq 1)."""
+
+    type: Literal["crust"] = "crust"
+    source: Literal["wmmhr2025"] = "wmmhr2025"  # the model whose degrees are taken
+    # [n_min, n_max], inclusive; from 16: WMM2020/WMM2025/IGRF-14 stop at 12-13 and WMMHR2025's
+    # core field (with its secular variation) at 15, so the main field is not counted twice
+    degrees: Annotated[tuple[int, int], _length(2, "[n_min, n_max]")] = (16, 133)
+    epoch: float = 2025.0  # decimal year of the coefficients (static in time from there)
+    lat_range: Range | None = None  # optional box (deg); None = everywhere
+    lon_range: Range | None = None
+    taper_deg: float = Field(default=0.0, ge=0.0)  # raised-cosine ramp inside the box edges
+
+    @model_validator(mode="after")
+    def _check(self):
+        model = get_model(self.source)
+        lo, hi = self.degrees
+        if not 1 <= lo <= hi <= model.nmax:
+            raise ValueError(
+                f"degrees must satisfy 1 <= n_min <= n_max <= {model.nmax} ({self.source}), "
+                f"got {list(self.degrees)}"
+            )
+        if not model.valid_from <= self.epoch < model.valid_to:
+            raise ValueError(
+                f"epoch must be in {self.source}'s validity [{model.valid_from:g}, "
+                f"{model.valid_to:g}), got {self.epoch}"
+            )
+        _check_box(self.lat_range, self.lon_range)
+        if self.taper_deg > 0.0:
+            sides = [r[1] - r[0] for r in (self.lat_range, self.lon_range) if r is not None]
+            if not sides:
+                raise ValueError("taper_deg needs a box (lat_range and/or lon_range)")
+            if 2.0 * self.taper_deg > min(sides):
+                raise ValueError(f"taper_deg must be at most half the box's narrowest side "
+                                 f"({min(sides) / 2.0:g}°), got {self.taper_deg}")
+        return self
+
+
 class ExternalConfig(StrictModel):
     """A spatially uniform, storm-like time-varying offset (B_d of eq 1)."""
 
@@ -202,7 +263,7 @@ class ExternalConfig(StrictModel):
 
 
 AnomalyConfig = Annotated[
-    Union[PeaksConfig, DipoleConfig, ExternalConfig], Field(discriminator="type")
+    Union[PeaksConfig, DipoleConfig, CrustConfig, ExternalConfig], Field(discriminator="type")
 ]
 
 
@@ -216,7 +277,7 @@ def _validation_message(err: ValidationError, prefix: str) -> str:
     """One line naming the first offending key and what is wrong."""
     if err.errors()[0]["type"] == "union_tag_not_found":
         loc = key_path(err.errors()[0]["loc"])
-        return f"{prefix}{loc}: missing key 'type' ('peaks', 'dipole' or 'external')"
+        return f"{prefix}{loc}: missing key 'type' ('peaks', 'dipole', 'crust' or 'external')"
     return prefix + validation_message(err, skip=_BY_TYPE)
 
 
@@ -341,6 +402,69 @@ class DipoleAnomaly(Anomaly):
         return k * (q * rn - mn), k * (q * re - me), k * (q * rd - md)
 
 
+@lru_cache(maxsize=None)
+def _crust_coefficients(source: str, n_min: int, n_max: int, epoch: float):
+    """(g, h) of degrees n_min..n_max of ``source`` at ``epoch`` (zero below n_min) and the
+    recursion tables to n_max: computed once per band and shared by every mission."""
+    from geomagnav.field._sh import coef_index, n_coefs, recursion_tables
+
+    g, h = get_model(source).coefficients_at(epoch)
+    size = n_coefs(n_max)
+    g, h = g[:size].copy(), h[:size].copy()
+    g[: coef_index(n_min, 0)] = 0.0
+    h[: coef_index(n_min, 0)] = 0.0
+    return g, h, recursion_tables(n_max)
+
+
+class CrustAnomaly(Anomaly):
+    """The crustal field of WMMHR2025: the potential of degrees ``degrees`` (default 16-133).
+
+    The same spherical-harmonic synthesis as the main field (`geomagnav.field._sh`), with
+    fixed coefficients: the model's at ``epoch`` (default 2025.0), so the anomaly is static in
+    time, as the paper's B_e. WMMHR2025 has no secular variation above degree 15, so for the
+    default band any epoch gives the same field. It depends on altitude (the synthesis
+    continues it upward and downward) and is added to any main-field model's (Bx, By, Bz).
+
+    Optional box ``lat_range``, ``lon_range`` (deg, inclusive): zero outside. The edge is hard
+    by default (the full crust on the edge, zero past it: a step of the crust's local size);
+    ``taper_deg`` > 0 multiplies it instead by a raised cosine rising from 0 at each edge to 1
+    ``taper_deg`` inside (lat and lon edges separately, the weights multiplied). Parameters:
+    `CrustConfig`.
+    """
+
+    Config = CrustConfig
+
+    def __init__(self, **params: Any):
+        super().__init__(**params)
+        c = self.config
+        self._g, self._h, self._tables = _crust_coefficients(c.source, *c.degrees, c.epoch)
+        self._boxed = c.lat_range is not None or c.lon_range is not None
+
+    def _synth(self, lat, lon, alt_m):
+        from geomagnav.field._sh import synth_xyz_static
+
+        out = np.empty((lat.size, 3))
+        synth_xyz_static(lat, lon, alt_m * 1e-3, self._g, self._h, *self._tables, out)
+        return out
+
+    def _delta(self, lat, lon, alt_m, year):
+        c = self.config
+        if np.ndim(lat) == 0:
+            w = _box_weight(lat, lon, c.lat_range, c.lon_range, c.taper_deg) if self._boxed else 1.0
+            if w == 0.0:
+                return np.float64(0.0), np.float64(0.0), np.float64(0.0)
+            out = self._synth(np.array((lat,)), np.array((lon,)), np.array((alt_m,)))[0] * w
+            return out[0], out[1], out[2]
+        out = np.zeros(np.shape(lat) + (3,))
+        if not self._boxed:
+            out.reshape(-1, 3)[:] = self._synth(lat.ravel(), lon.ravel(), alt_m.ravel())
+        else:  # only the points inside the box go through the synthesis
+            w = _box_weight(lat, lon, c.lat_range, c.lon_range, c.taper_deg)
+            inside = w > 0.0
+            out[inside] = self._synth(lat[inside], lon[inside], alt_m[inside]) * w[inside, None]
+        return out[..., 0], out[..., 1], out[..., 2]
+
+
 class ExternalDisturbance(Anomaly):
     """B_d of eq 1: ``amplitude · storm_profile(hours since onset)``, uniform in space.
 
@@ -367,6 +491,7 @@ class ExternalDisturbance(Anomaly):
 _BY_TYPE: dict[str, type[Anomaly]] = {
     "peaks": PeaksAnomaly,
     "dipole": DipoleAnomaly,
+    "crust": CrustAnomaly,
     "external": ExternalDisturbance,
 }
 
