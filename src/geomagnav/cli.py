@@ -196,7 +196,8 @@ def field_command(
     alt: Annotated[float, typer.Option("--alt", help="Metres above the WGS84 ellipsoid.")] = 0.0,
     anomalies: Annotated[
         Optional[Path], typer.Option(
-            "--anomalies", help="Anomaly TOML ([[anomaly]] tables), or a shipped name: paper-peaks."
+            "--anomalies",
+            help="Anomaly TOML ([[anomaly]] tables), or a shipped name: paper-peaks, dipole-storm, crust.",
         )
     ] = None,
     allow_outside_validity: Annotated[

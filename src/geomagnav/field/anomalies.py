@@ -154,7 +154,7 @@ def _taper(inside_deg, width_deg):
     ``width_deg`` inwards (a hard edge, weight 1, when the width is 0)."""
     if width_deg == 0.0:
         return 1.0
-    return 0.5 - 0.5 * np.cos(np.pi * np.clip(inside_deg / width_deg, 0.0, 1.0))
+    return 0.5 - 0.5 * np.cos(np.pi * np.clip(inside_deg, 0.0, width_deg) / width_deg)
 
 
 def _box_weight(lat, lon, lat_range: Range | None, lon_range: Range | None, taper_deg: float):
