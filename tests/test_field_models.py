@@ -111,8 +111,9 @@ def test_wmmhr2025_agrees_with_wmmhr():
     """Degree 133 against NOAA's wmmhr package on its MilSpec altitudes (-1 km to 1900 km).
 
     Latitudes stop 0.1° short of the poles, where wmmhr (geomaglib's Legendre functions) loses
-    digits: its dP/dθ divides by sin θ, and it moves points within ~0.002° of the south pole to
-    the north pole. Ours is checked there by continuity (`test_poles_are_finite_and_continuous`).
+    digits: its dP/dθ divides by sin θ, and a batch with a point within 2e-4° of the south pole
+    has its points within ~0.002° of it moved to the north pole. Ours is checked there by
+    continuity (`test_poles_are_finite_and_continuous`).
     """
     wmmhr = pytest.importorskip("wmmhr")
     rng = np.random.default_rng(20250101)
