@@ -16,6 +16,7 @@ import typer
 from geomagnav.experiments import io
 from geomagnav.experiments.scenario import Scenario, load_scenario, warn_zone
 from geomagnav.field import BlackoutWarning, CautionWarning
+from geomagnav.learning.domain import DomainWarning, domain_warnings
 from geomagnav.sim import MissionResult, mission_generators, run_mission
 
 __all__ = ["run_scenario", "run_one", "result_record", "write_outputs", "run_command"]
@@ -32,6 +33,8 @@ def run_scenario(scenario: Scenario | str | Path, method: str, seed: int | None 
     seed = sc.config.seed if seed is None else seed
     rngs = mission_generators(seed)
     navigator = sc.navigator(method, rngs["navigator"])
+    for note in domain_notes(sc, method, navigator):
+        warnings.warn(f"{sc.source}: {note}", DomainWarning, stacklevel=2)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", BlackoutWarning)
         warnings.simplefilter("ignore", CautionWarning)
@@ -41,11 +44,20 @@ def run_scenario(scenario: Scenario | str | Path, method: str, seed: int | None 
     return sc, result, seed
 
 
+def domain_notes(sc: Scenario, method: str, navigator=None) -> list[str]:
+    """Where the mission lies outside the training domain of ``method``'s model (learned
+    navigators, `geomagnav.learning.domain`); empty for the others."""
+    predictor = getattr(navigator if navigator is not None else sc.navigator(method), "predictor", None)
+    return [] if predictor is None else domain_warnings(predictor.meta, sc.spec, f"{method}'s model")
+
+
 def result_record(sc: Scenario, method: str, seed: int, result: MissionResult) -> dict[str, Any]:
-    """The JSON object of a run: identity, provenance and the mission metrics with legs."""
+    """The JSON object of a run: identity, provenance, the mission metrics with legs, and the
+    ways the mission lies outside the navigator's training domain (``domain_warnings``)."""
     config = {"scenario": sc.config.model_dump(mode="json"), "method": method,
               "params": sc.method_params(method)}
-    return {"scenario": sc.name, "method": method, **io.provenance(seed, config), **result.summary()}
+    return {"scenario": sc.name, "method": method, **io.provenance(seed, config), **result.summary(),
+            "domain_warnings": domain_notes(sc, method)}
 
 
 def run_one(task: dict[str, Any]) -> dict[str, Any]:
@@ -129,7 +141,11 @@ def run_command(
                f"{'reached' if record['reached'] else 'NOT reached'} ({record['end_reason']})")
     typer.echo(f"  steps {record['steps']}, distance {record['distance_km']:.3f} km, "
                f"deviation {record['deviation']:.4f}, heading variance {record['heading_variance']:.2f} deg²")
-    typer.echo(f"  arrival {record['arrival']['lat']:.3f}°N {record['arrival']['lon']:.3f}°E")
+    typer.echo(f"  arrival {record['arrival']['lat']:.3f}°N {record['arrival']['lon']:.3f}°E, "
+               f"{record['miss_km']:.2f} km from the destination (straight line {record['straight_km']:.1f} km)")
+    if record["fallback_steps"]:
+        typer.echo(f"  {record['fallback_steps']} steps fell back to the calculated heading θ' "
+                   "(network inputs outside the training range)")
     for leg in record["legs"] if len(record["legs"]) > 1 else []:
         typer.echo(f"  leg {leg['leg']}: {leg['end_reason']}, {leg['steps']} steps, "
-                   f"{leg['distance_km']:.1f} km, deviation {leg['deviation']:.4f}")
+                   f"{leg['distance_km']:.1f} km, deviation {leg['deviation']:.4f}, miss {leg['miss_km']:.2f} km")

@@ -14,7 +14,11 @@ import math
 
 from geomagnav.learning.config import Box
 
-__all__ = ["domain_warnings"]
+__all__ = ["DomainWarning", "domain_warnings"]
+
+
+class DomainWarning(UserWarning):
+    """A mission lies outside the training domain of the model that will fly it."""
 
 EPOCH_TOLERANCE_YR = 0.5  # an absolute-field network's field changes by tens of nT a year (secular variation)
 
