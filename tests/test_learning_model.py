@@ -57,47 +57,29 @@ def test_gradient_step_lowers_loss():
 
 
 @pytest.mark.parametrize("attention", [True, False])
-def test_backprop_equals_autograd(attention):
-    """The hand-written backpropagation through time gives autograd's loss and gradients (float64,
-    masked and NaN targets included); the unused attention weights get no gradient, as in autograd."""
+def test_masked_loss_gradient_reaches_exactly_the_weights_in_use(attention):
+    """Autograd of eq 32 with masked and NaN targets: finite gradients for every weight the
+    forward pass uses; without attention the attention weights get none (Adam leaves them as
+    initialised), and a masked-out target moves nothing."""
     from geomagnav.learning.ta_lstm import masked_mse
 
     torch.manual_seed(1)
-    m = TALSTM(F, T, 20, attention=attention).double()
+    m = TALSTM(F, T, 20, attention=attention)
     x, y, _ = _inputs()
-    x, y = x.double(), y.double()
     g = torch.Generator().manual_seed(2)
-    target = torch.randn(B, T, 2, generator=g, dtype=torch.float64)
+    target = torch.randn(B, T, 2, generator=g)
     mask = torch.rand(B, T, generator=g) > 0.3
     target[~mask] = float("nan")
-    loss = masked_mse(m(x, y).unit, target, mask)
-    loss.backward()
-    ref = {n: p.grad for n, p in m.named_parameters()}
-    m.zero_grad()
-    assert float(m.backprop(x, y, target, mask)) == pytest.approx(float(loss.detach()), rel=1e-12)
+    masked_mse(m(x, y).unit, target, mask).backward()
+    attention_weights = {n for n, _ in m.named_parameters() if n[:3] in ("W_e", "U_e", "V_e", "W_d", "U_d", "V_d")}
     for name, p in m.named_parameters():
-        if ref[name] is None:
+        if name in attention_weights and not attention:
             assert p.grad is None, name
         else:
-            torch.testing.assert_close(p.grad, ref[name], rtol=1e-9, atol=1e-12, msg=name)
-    assert (ref["V_e.weight"] is None) == (not attention)
-
-
-def test_backprop_step_lowers_loss():
-    from geomagnav.learning.ta_lstm import masked_mse
-
-    torch.manual_seed(0)
-    m = TALSTM(F, T, 20)
-    x, y, target = _inputs()
-    vec, mask = headings_to_unit(target), torch.ones(B, T, dtype=torch.bool)
-    opt = torch.optim.Adam(m.parameters(), lr=0.005, fused=True)
-    with torch.no_grad():
-        before = float(masked_mse(m(x, y).unit, vec, mask))
-    for _ in range(5):
-        m.backprop(x, y, vec, mask)
-        opt.step()
-    with torch.no_grad():
-        assert float(masked_mse(m(x, y).unit, vec, mask)) < before
+            assert p.grad is not None and bool(torch.isfinite(p.grad).all()) and bool(p.grad.abs().sum() > 0), name
+    m.zero_grad()
+    masked_mse(m(x, y).unit, target, torch.zeros_like(mask)).backward()
+    assert all(p.grad is None or not p.grad.any() for p in m.parameters())
 
 
 def test_output_device_follows_input():

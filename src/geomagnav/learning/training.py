@@ -256,7 +256,7 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     from tqdm import tqdm
 
     from geomagnav.learning.io import ModelMeta, package_version
-    from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit
+    from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit, masked_mse
 
     t0 = time.perf_counter()
     set_determinism(cfg.seed, cfg.threads)
@@ -294,9 +294,11 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
         total = 0.0
         for i in range(0, len(X), cfg.batch_size):
             idx = perm[i : i + cfg.batch_size]
-            loss = model.backprop(X[idx], Yu[idx], tgt[idx], mask[idx])  # eq 32 and its gradient
+            opt.zero_grad()
+            loss = masked_mse(model(X[idx], Yu[idx]).unit, tgt[idx], mask[idx])  # eq 32
+            loss.backward()
             opt.step()
-            total += float(loss) * len(idx)
+            total += loss.item() * len(idx)
         sched.step()
         model.eval()
         val_loss, val_deg, _, _ = _evaluate(model, cfg, norm(w_val), w_val)
