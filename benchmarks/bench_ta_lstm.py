@@ -2,16 +2,17 @@
 
 Run: .venv/bin/python benchmarks/bench_ta_lstm.py [--skip-training] [--steps N]
 
-Targets (issue 4): training with the paper's config (data generation included) <= 60 s on this
-2-core machine; the network adds <= 2 ms per navigation step (attention-dr step minus
-gradient-2d step on paper-clean, and the bare traced forward pass). One training batch (20 windows)
-is timed with the hand-written backpropagation the training uses and, as the reference, with
-autograd on the same network.
+Targets (issue 4, issue 12): `geomagnav train` with the paper's config (both networks, survey data
+included) <= 120 s on this 2-core machine, <= 60 s for each network; the network adds <= 2 ms per
+navigation step (attention-dr step minus gradient-2d step on paper-clean, and the bare traced
+forward pass). One training batch (20 windows: forward, autograd backward, Adam step) is timed for
+each network. The machine may be shared: the load average is printed beside the timings.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 
@@ -19,44 +20,48 @@ import numpy as np
 
 
 def bench_training() -> dict:
+    """Wall seconds of `train_and_save` with the paper's config and the ablation, as `geomagnav
+    train` runs it: the whole command, and each network's survey, fit and calibration."""
     from geomagnav.experiments.scenario import load_scenario
     from geomagnav.learning.config import TrainingConfig
     from geomagnav.learning.training import train_and_save
 
     cfg = TrainingConfig()
     spec = load_scenario(cfg.data.base_scenario).spec
-    with tempfile.TemporaryDirectory() as out:
+    with tempfile.TemporaryDirectory() as directory:
         t0 = time.perf_counter()
-        res = train_and_save(cfg, spec, out, ablation=False, progress=False)["model"]
-        total = time.perf_counter() - t0
-    stages = {f"train_{k}_s": v for k, v in res.timings.items() if k != "total"}
-    return {"train_total_s": total, **stages, "windows": res.meta.metrics["windows"]["fit"]}
+        results = train_and_save(cfg, spec, directory, progress=False)
+        out = {"train_wall_s": time.perf_counter() - t0}
+    for stem, res in results.items():
+        out.update({f"{stem}_{k}_s": v for k, v in res.timings.items()})
+    out["windows"] = results["model"].meta.metrics["windows"]["fit"]
+    return out
 
 
 def bench_batch(n: int) -> dict:
-    """ms per Adam step on one batch of 20 windows: `TALSTM.backprop` vs autograd's backward."""
+    """ms per training step on one batch of 20 windows (eq 32 forward, autograd backward, fused
+    Adam step), with and without attention."""
     import torch
 
     from geomagnav.learning.ta_lstm import TALSTM, masked_mse
 
-    torch.manual_seed(0)
-    model = TALSTM(6, 20, 20)
     x, y, target = torch.randn(20, 20, 6), torch.randn(20, 20, 2), torch.randn(20, 20, 2)
     mask = torch.rand(20, 20) > 0.1
-    opt = torch.optim.Adam(model.parameters(), lr=0.005, fused=True)
+    steps = {}
+    for key, attention in (("batch_ms", True), ("batch_no_attention_ms", False)):
+        torch.manual_seed(0)
+        model = TALSTM(6, 20, 20, attention=attention)
+        opt = torch.optim.Adam(model.parameters(), lr=0.005, fused=True)
 
-    def autograd_step():
-        opt.zero_grad()
-        masked_mse(model(x, y).unit, target, mask).backward()
-        opt.step()
+        def step(model=model, opt=opt):
+            opt.zero_grad()
+            masked_mse(model(x, y).unit, target, mask).backward()
+            opt.step()
 
-    def backprop_step():
-        model.backprop(x, y, target, mask)
-        opt.step()
-
-    best = {"batch_backprop_ms": np.inf, "batch_autograd_ms": np.inf}
+        steps[key] = step
+    best = dict.fromkeys(steps, np.inf)
     for _ in range(3):  # interleaved, best of three
-        for key, step in (("batch_backprop_ms", backprop_step), ("batch_autograd_ms", autograd_step)):
+        for key, step in steps.items():
             for _ in range(10):
                 step()
             t0 = time.perf_counter()
@@ -110,17 +115,19 @@ def main() -> None:
     import torch
 
     torch.set_num_threads(1)
-    results = {}
+    results = {"load_before": os.getloadavg()[0]}
     if not args.skip_training:
         results.update(bench_training())
     results.update(bench_batch(100))
     results.update(bench_forward(args.steps))
     results.update(bench_steps(5))
+    results["load_after"] = os.getloadavg()[0]
     for k, v in results.items():
-        print(f"{k:24s} {v:10.3f}" if isinstance(v, float) else f"{k:24s} {v:10d}")
-    if "train_total_s" in results:
-        print(f"training <= 60 s: {'yes' if results['train_total_s'] <= 60 else 'NO'} (survey data, fit and "
-              f"calibration), {'yes' if results['train_fit_s'] <= 60 else 'NO'} (the network fit alone)")
+        print(f"{k:36s} {v:10.3f}" if isinstance(v, float) else f"{k:36s} {v:10d}")
+    if "train_wall_s" in results:
+        each = max(results["model_total_s"], results["model-no-attention_total_s"])
+        print(f"training <= 120 s: {'yes' if results['train_wall_s'] <= 120 else 'NO'} (both networks, survey "
+              f"data, fit and calibration); each network <= 60 s: {'yes' if each <= 60 else 'NO'} ({each:.1f} s)")
     print(f"network <= 2 ms per step: {'yes' if results['network_added_ms'] <= 2.0 else 'NO'}")
 
 
