@@ -34,12 +34,12 @@ from geomagnav.experiments.sweep import Task, check_backend, run_tasks
 from geomagnav.experiments.tables import (MULTI_METRICS, TABLE_TITLES, Table, multi_table,
                                           paper_table, seed_table)
 
-PAPER_METHODS = ("attention-dr", "evolutionary", "gradient-2d")
+PAPER_METHODS = ("attention-dr-paper", "attention-dr", "evolutionary", "gradient-2d")
 EXTRA_METHODS = ("broyden", "mpc", "signature", "oracle", "ta-lstm-only", "lstm-no-attention",
                  "mle-gate")
-STATS_METHODS = ("attention-dr", "gradient-2d")
+STATS_METHODS = ("attention-dr-paper", "attention-dr", "gradient-2d")
 MULTI_FIGURE_METHODS = ("attention-dr", "gradient-2d", "broyden")
-LEARNED = ("attention-dr", "ta-lstm-only", "lstm-no-attention", "mle-gate")
+LEARNED = ("attention-dr", "attention-dr-paper", "ta-lstm-only", "lstm-no-attention", "mle-gate")
 TRAJECTORY_RUNNER = "geomagnav.experiments.reproduce:run_with_trajectory"
 TRAJECTORY_COLUMNS = ("lat", "lon", "leg", "k", "heading_exec", "bearing_true", "objective",
                       "diag_eta", "diag_theta_calc", "diag_theta_pred")
@@ -59,7 +59,7 @@ def run_with_trajectory(task: dict[str, Any]) -> dict[str, Any]:
     from geomagnav.experiments.run import result_record, run_scenario
 
     sc, result, seed = run_scenario(task["scenario"], task["method"], task.get("seed"),
-                                    task.get("overrides") or {})
+                                    task.get("overrides") or {}, warn_domain=False)
     record = result_record(sc, task["method"], seed, result)
     record["trajectory"] = {c: v for c, v in result.trajectory.items()
                             if c in TRAJECTORY_COLUMNS or c.startswith(TRAJECTORY_PREFIXES)}
@@ -75,12 +75,14 @@ def ensure_model(out: Path, model: Path | None, retrain: bool, workers: int
     from geomagnav.experiments.scenario import load_scenario
     from geomagnav.learning.config import load_training_config
     from geomagnav.learning.io import load_model
-    from geomagnav.learning.navigators import NO_ATTENTION_STEM
+    from geomagnav.learning.navigators import NO_ATTENTION_STEM, PAPER_STEM
     from geomagnav.learning.training import train_and_save
+
+    stems = ("model", NO_ATTENTION_STEM, PAPER_STEM)
 
     def loads(directory: Path | None) -> bool:
         try:
-            for stem in ("model", NO_ATTENTION_STEM):
+            for stem in stems:
                 load_model(directory, stem=stem)
         except ModelFileError:
             return False
@@ -88,8 +90,8 @@ def ensure_model(out: Path, model: Path | None, retrain: bool, workers: int
 
     if model is not None:
         if not loads(model):
-            load_model(model)  # raises the precise ModelFileError
-            load_model(model, stem=NO_ATTENTION_STEM)
+            for stem in stems:
+                load_model(model, stem=stem)  # raises the precise ModelFileError
         return str(Path(model).resolve()), f"given: {model}"
     cache = io.safe_path(out, "model")
     if not retrain and loads(None):
@@ -97,10 +99,12 @@ def ensure_model(out: Path, model: Path | None, retrain: bool, workers: int
     if not retrain and loads(cache):
         return str(cache), f"cached: {cache}"
     t0 = time.perf_counter()
-    print(f"training the TA-LSTM networks with the paper's config into {cache} ...", file=sys.stderr)
-    cfg = load_training_config(None)  # both networks, as `geomagnav train` trains them
-    train_and_save(cfg, load_scenario(cfg.data.base_scenario).spec, cache, progress=False, workers=workers)
-    return str(cache), f"trained with the paper's config in {time.perf_counter() - t0:.1f} s -> {cache}"
+    print(f"training the TA-LSTM networks (the geomagnav and paper presets) into {cache} ...", file=sys.stderr)
+    for preset, stem, ablation in (("geomagnav", "model", True), ("paper", PAPER_STEM, False)):
+        cfg = load_training_config(preset=preset)  # as `geomagnav train --preset` trains them
+        train_and_save(cfg, load_scenario(cfg.data.base_scenario).spec, cache, ablation=ablation, progress=False,
+                       workers=workers, stem=stem)
+    return str(cache), f"trained with the geomagnav and paper presets in {time.perf_counter() - t0:.1f} s -> {cache}"
 
 
 # --------------------------------------------------------------------------- tasks

@@ -23,7 +23,8 @@ __all__ = ["run_scenario", "run_one", "result_record", "write_outputs", "run_com
 
 
 def run_scenario(scenario: Scenario | str | Path, method: str, seed: int | None = None,
-                 overrides: dict[str, Any] | None = None) -> tuple[Scenario, MissionResult, int]:
+                 overrides: dict[str, Any] | None = None, warn_domain: bool = True
+                 ) -> tuple[Scenario, MissionResult, int]:
     """Run ``method`` on a scenario (object, shipped name or file); seed defaults to the file's.
 
     Readings in NOAA's blackout or caution zones give one warning for the run (`warn_zone`),
@@ -33,7 +34,7 @@ def run_scenario(scenario: Scenario | str | Path, method: str, seed: int | None 
     seed = sc.config.seed if seed is None else seed
     rngs = mission_generators(seed)
     navigator = sc.navigator(method, rngs["navigator"])
-    for note in domain_notes(sc, method, navigator):
+    for note in domain_notes(sc, method, navigator) if warn_domain else ():
         warnings.warn(f"{sc.source}: {note}", DomainWarning, stacklevel=2)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", BlackoutWarning)
@@ -61,9 +62,10 @@ def result_record(sc: Scenario, method: str, seed: int, result: MissionResult) -
 
 
 def run_one(task: dict[str, Any]) -> dict[str, Any]:
-    """Sweep runner: ``{"scenario", "method", "seed", "overrides"}`` → the run's record."""
+    """Sweep runner: ``{"scenario", "method", "seed", "overrides"}`` → the run's record (domain
+    warnings go into the record's ``domain_warnings``, not to the worker's stderr)."""
     sc, result, seed = run_scenario(task["scenario"], task["method"], task.get("seed"),
-                                    task.get("overrides") or {})
+                                    task.get("overrides") or {}, warn_domain=False)
     return result_record(sc, task["method"], seed, result)
 
 

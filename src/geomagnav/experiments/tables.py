@@ -17,8 +17,9 @@ from typing import Any
 
 from geomagnav.experiments.stats import Summary, relative_change
 
-PAPER_NAMES = {"attention-dr": "Attention-DR", "evolutionary": "Evolutionary",
-               "gradient-2d": "2-D approach"}
+PAPER_NAMES = {"attention-dr": "Attention-DR (geomagnav)", "attention-dr-paper": "Attention-DR (as printed)",
+               "evolutionary": "Evolutionary", "gradient-2d": "2-D approach"}
+PUBLISHED_NAMES = {"attention-dr": "Attention-DR"}  # the paper's own rows
 
 # Published values: Table 1 (§4.1, no anomaly) and Table 2 (§4.2, peaks anomaly).
 PAPER_TABLES: dict[str, dict[str, dict[str, Any]]] = {
@@ -111,7 +112,8 @@ def paper_table(name: str, results: Mapping[str, Mapping[str, Any]],
         rows.append((method_label(m), "ours", *(_cell(k, ours.get(k)) for k, _ in ROWS)))
         if m in paper:
             published = {**paper[m], "reached": name == "table1" or m == "attention-dr"}
-            rows.append((method_label(m), "paper", *(_cell(k, published.get(k)) for k, _ in ROWS)))
+            rows.append((PUBLISHED_NAMES.get(m, method_label(m)), "paper",
+                         *(_cell(k, published.get(k)) for k, _ in ROWS)))
     base_notes = ("Heading angle variance: our reading of eq 39, the mean over all moves of the "
                   "squared wrapped difference between executed heading and true bearing to the "
                   "destination (deg²); the paper does not state its unit.",

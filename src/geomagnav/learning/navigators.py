@@ -246,7 +246,7 @@ class _Learned(Navigator):
             eta = 0.0
         elif self.params.fixed_eta is not None:
             eta = self.params.fixed_eta
-        elif self.params.trust_gate and not self.features.trusted:
+        elif self.params.trust_gate and self.use_network and not self.features.trusted:
             eta = 0.0  # Δ is no main field's, or disagrees with the dead-reckoned destination: θ' means nothing
         else:
             eta = anomaly_weight(error, self.error_model, diag.get("togo_km", math.nan))  # eq 34

@@ -1,0 +1,123 @@
+"""From Attention-DR as printed to geomagnav's attention-dr, one change at a time.
+
+Each rung adds one departure from the printed method to the rung before it; the rungs that
+change the network's training are trained here (cached in ``--out``), the others change only
+the navigator's settings. Every rung flies the paper's scenarios (seeds 0..``--seeds``-1) and the
+first ``--missions`` missions of ``geomagnav bench robustness --regions world`` (seed 0). Prints
+one Markdown table: success, steps and km at seed 0, and the world success and median km over
+the straight line.
+
+Run:  .venv/bin/python benchmarks/bench_ladder.py [--seeds 5] [--missions 42] [--out /tmp/ladder]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from geomagnav.experiments import io
+from geomagnav.experiments.robustness import scenario_toml, world_mission
+from geomagnav.experiments.run import run_scenario
+from geomagnav.experiments.scenario import load_scenario
+from geomagnav.learning.config import load_training_config
+from geomagnav.learning.io import default_model_dir
+from geomagnav.learning.training import train_and_save
+
+PAPER = ("paper-clean", "paper-anomaly", "paper-multi")
+BROYDEN = {"gradient_components": ["Bx", "By", "Bz", "D", "I"], "gradient_update": "broyden",
+           "gradient_damping": 0.25}
+
+
+def _data(cfg, **changes):
+    return cfg.model_copy(update={"data": cfg.data.model_copy(update=changes)})
+
+
+def trained(out: Path) -> dict[str, str]:
+    """Model directories of the retrained rungs (trained once, then cached)."""
+    paper, ours = load_training_config(preset="paper"), load_training_config(preset="geomagnav")
+    inputs = ours.model_copy(update={"heading_inputs": True})
+    inputs = _data(inputs, legs="pairs", region=paper.data.region, exclude=paper.data.exclude, anomaly_fraction=0.0)
+    configs = {"inputs": inputs, "no-headings": inputs.model_copy(update={"heading_inputs": False}),
+               "world": _data(ours, anomaly_fraction=0.0)}
+    dirs = {}
+    for name, cfg in configs.items():
+        d = out / name
+        if not (d / "model.json").exists():
+            t0 = time.perf_counter()
+            train_and_save(cfg, load_scenario(cfg.data.base_scenario).spec, d, ablation=False, progress=False)
+            print(f"trained rung {name} in {time.perf_counter() - t0:.0f} s")
+        dirs[name] = str(d)
+    return dirs
+
+
+def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
+    """(label, navigator, its parameters) from printed to geomagnav's default."""
+    printed = {"model": str(default_model_dir())}
+    step = {**printed, "prediction": "step"}
+    one_sided = {**step, "one_sided": True}
+    broyden = {**one_sided, **BROYDEN}
+    learned = {k: v for k, v in broyden.items() if k != "model"} | {"trust_gate": False}
+    return [
+        ("as printed (eq 18-22 inputs, heading target, (D, I) secant θ', window prediction, eq 34 two-sided)",
+         "attention-dr-paper", printed),
+        ("+ a prediction every step (sliding window)", "attention-dr-paper", step),
+        ("+ one-sided η (e ≤ μ is no anomaly)", "attention-dr-paper", one_sided),
+        ("+ θ' by the relaxed Broyden update on the objective's five elements", "attention-dr-paper", broyden),
+        ("+ region-free inputs (Δ, destination track, gradient) in the anchor frame, displacement target",
+         "attention-dr", {**learned, "model": dirs["inputs"]}),
+        ("+ no heading inputs Y_n", "attention-dr", {**learned, "model": dirs["no-headings"]}),
+        ("+ survey legs anywhere |lat| <= 60°", "attention-dr", {**learned, "model": dirs["world"]}),
+        ("+ half the survey legs across a random anomaly", "attention-dr", learned),
+        ("+ the trust gate (η = 0 where Δ is not trusted) = attention-dr", "attention-dr", {}),
+    ]
+
+
+def _fly(job):
+    scenario, method, params, seed = job
+    overrides = {f"methods.{method}.{k}": v for k, v in params.items()}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, r, _ = run_scenario(scenario, method, seed, overrides)
+    return bool(r.reached), r.steps, r.distance_km, r.straight_km
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--missions", type=int, default=42)
+    ap.add_argument("--out", type=Path, default=Path("/tmp/geomagnav-ladder"))
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    t0 = time.perf_counter()
+    dirs = trained(a.out)
+    files = [str(io.atomic_write_text(a.out / "missions" / f"world-{i:04d}.toml", scenario_toml(world_mission(i, 0))))
+             for i in range(a.missions)]
+    rows = []
+    with ProcessPoolExecutor(a.workers) as pool:
+        for label, method, params in rungs(dirs):
+            paper = {sc: list(pool.map(_fly, [(sc, method, params, s) for s in range(a.seeds)])) for sc in PAPER}
+            world = list(pool.map(_fly, [(f, method, params, i) for i, f in enumerate(files)]))
+            cells = []
+            for sc in PAPER:
+                ok, steps, km, _ = paper[sc][0]
+                cells.append(f"{sum(r[0] for r in paper[sc])}/{a.seeds}; {steps if ok else '—'}, "
+                             f"{km:.0f} km" if ok else f"{sum(r[0] for r in paper[sc])}/{a.seeds}; not reached")
+            ratio = [km / s for ok, _, km, s in world if ok and math.isfinite(s) and s > 0]
+            rows.append((label, *cells, f"{sum(r[0] for r in world)}/{len(world)}",
+                         f"{np.median(ratio):.3f}" if ratio else "—"))
+            print(" | ".join(rows[-1]), flush=True)
+    print(f"\n| rung | paper-clean: reached; seed 0 steps, km | paper-anomaly | paper-multi | world reached | "
+          f"world median km/straight |\n|---|---|---|---|---|---|")
+    for r in rows:
+        print("| " + " | ".join(r) + " |")
+    print(f"\n{time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
