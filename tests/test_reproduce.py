@@ -53,9 +53,15 @@ def small_model(tmp_path_factory):
     from geomagnav.learning.config import DataConfig, TrainingConfig
     from geomagnav.learning.training import train_and_save
 
+    from geomagnav.learning.config import load_training_config
+
     out = tmp_path_factory.mktemp("model")
     cfg = TrainingConfig(epochs=2, calibration_legs=3, data=DataConfig(n_missions=20))
     train_and_save(cfg, load_scenario("paper-clean").spec, out, progress=False)
+    paper = load_training_config(preset="paper")
+    paper = paper.model_copy(update={"epochs": 2, "calibration_legs": 3,
+                                     "data": paper.data.model_copy(update={"n_missions": 20})})
+    train_and_save(paper, load_scenario("paper-clean").spec, out, ablation=False, progress=False, stem="model-paper")
     return out
 
 
@@ -76,13 +82,13 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     assert "| Attention-DR | paper | (20.812°N, 135.954°E) | 380.721 | 85 |" in t1
     assert "| 2-D approach | ours |" in t1 and "| Evolutionary | ours |" in t1
     multi = (out / "tables" / "multi.md").read_text()
-    assert "| Attention-DR | 3 |" in multi and "-17.4%" in multi and "Noise model" in multi
+    assert "| Attention-DR (geomagnav) | 3 |" in multi and "-17.4%" in multi and "Noise model" in multi
     summary = json.loads((out / "summary.json").read_text())
     assert summary["version"] and len(summary["config_hash"]) == 64
     run_files = list((out / "runs").glob("*.json"))
-    assert len(run_files) == 3 * 2 + 2 + 2 * 3 + 3 * 2 * 2 + 2 * 3  # ... + world missions × methods
+    assert len(run_files) == 4 * 2 + 2 + 3 * 3 + 4 * 2 * 2 + 2 * 3  # tables, multi figure, stats, seeds, world missions × methods
     world = (out / "tables" / "world-robustness.md").read_text()
-    assert "beyond the paper, 2 missions" in world and "| paper | Attention-DR | 1 |" in world
+    assert "beyond the paper, 2 missions" in world and "| paper | Attention-DR (geomagnav) | 1 |" in world
     assert "| north-atlantic | Evolutionary | 1 |" in world and "| all | 2-D approach | 2 |" in world
     rec = json.loads(run_files[0].read_text())
     assert {"seed", "config_hash", "version", "code"} <= set(rec["provenance"])
@@ -90,7 +96,7 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     assert "| paper-clean | gradient-2d | reaches with deviation <= 0.03 |" in targets
     assert "| paper-multi | attention-dr |" in targets and ("PASS" in targets or "FAIL" in targets)
     seeds_md = (out / "tables" / "table2-seeds.md").read_text()
-    assert "| Attention-DR | 2 |" in seeds_md and "| Evolutionary | 2 |" in seeds_md
+    assert "| Attention-DR (geomagnav) | 2 |" in seeds_md and "| Evolutionary | 2 |" in seeds_md
     check_report_in_chromium(out / "report.html", fig_ids, tables)
 
     again = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
@@ -148,7 +154,7 @@ def test_bench_robustness_command_with_a_learned_navigator(tmp_path):
                            "serial", "--no-progress", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    assert "| Attention-DR | 1 |" in done.stdout and "| broyden | 1 |" in done.stdout
+    assert "| Attention-DR (geomagnav) | 1 |" in done.stdout and "| broyden | 1 |" in done.stdout
 
 
 def test_approach_benchmark_pairs_each_setting_with_the_straight_approach_on_missions_all_reach():

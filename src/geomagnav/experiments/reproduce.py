@@ -142,7 +142,7 @@ def plan(runs: int, model_dir: str | None, methods: Sequence[str], seeds: int = 
               for sc in ("paper-clean", "paper-anomaly") for m in methods]
     multi_fig = [task("paper-multi", m, default_seed["paper-multi"], TRAJECTORY_RUNNER)
                  for m in MULTI_FIGURE_METHODS if m in methods]
-    stats = [task("paper-multi", m, s) for m in STATS_METHODS for s in range(runs)]
+    stats = [task("paper-multi", m, s) for m in STATS_METHODS if m in methods for s in range(runs)]
     repeats = [task(sc, m, s) for sc in ("paper-clean", "paper-anomaly") for m in methods
                for s in range(seeds)]
     return {"tables": tables, "multi_figure": multi_fig, "stats": stats, "seeds": repeats}
