@@ -72,7 +72,7 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
         ("+ region-free inputs (Δ, destination track, gradient) in the anchor frame, displacement target",
          "attention-dr", {**learned, "model": dirs["inputs"]}),
         ("+ no heading inputs Y_n", "attention-dr", {**learned, "model": dirs["no-headings"]}),
-        ("+ survey legs anywhere |lat| <= 60°", "attention-dr", {**learned, "model": dirs["world"]}),
+        ("+ survey legs anywhere within 60° of the equator", "attention-dr", {**learned, "model": dirs["world"]}),
         ("+ half the survey legs across a random anomaly", "attention-dr", learned),
         ("+ the trust gate (η = 0 where Δ is not trusted) = attention-dr", "attention-dr", {}),
     ]
@@ -107,7 +107,7 @@ def main() -> None:
             for sc in PAPER:
                 ok, steps, km, _ = paper[sc][0]
                 cells.append(f"{sum(r[0] for r in paper[sc])}/{a.seeds}; {steps if ok else '—'}, "
-                             f"{km:.0f} km" if ok else f"{sum(r[0] for r in paper[sc])}/{a.seeds}; not reached")
+                             f"{km:.0f} km" if ok else f"{sum(r[0] for r in paper[sc])}/{a.seeds}; seed 0 not reached")
             ratio = [km / s for ok, _, km, s in world if ok and math.isfinite(s) and s > 0]
             rows.append((label, *cells, f"{sum(r[0] for r in world)}/{len(world)}",
                          f"{np.median(ratio):.3f}" if ratio else "—"))
