@@ -113,7 +113,7 @@ class TALSTM(nn.Module):
                              f"got {tuple(x.shape)} and {tuple(y.shape)}")
         uniform = x.new_full((B, T), 1.0 / T)
         keys_e = self.U_e(torch.cat((x, y), dim=-1))           # U_e [x_j, y_j] + b_e for every j, eq 23
-        v_e, v_d = self.V_e.weight[0], self.V_d.weight[0]
+        v_e, v_d = self.V_e.weight[0], self.V_d.weight[0]       # V_e, V_d of eq 23, 26 as (H,) vectors
         x_k, y_t = x.unbind(1), y.unbind(1)
         h = c = x.new_zeros(B, self.hidden)
         alphas, x_bar, h_enc = [], [], []
