@@ -1,9 +1,9 @@
-"""TA-LSTM cost: training with the paper's config, and the network's share of a navigation step.
+"""TA-LSTM cost: training with the default config, and the network's share of a navigation step.
 
 Run: .venv/bin/python benchmarks/bench_ta_lstm.py [--skip-training] [--steps N]
 
-Targets (issue 4, issue 12): `geomagnav train` with the paper's config (both networks, survey data
-included) <= 120 s on this 2-core machine, <= 60 s for each network; the network adds <= 2 ms per
+Budgets: `geomagnav train` with the default config (the paper's hyper-parameters; both networks,
+survey data included) <= 120 s on this 2-core machine, <= 60 s for each network; the network adds <= 2 ms per
 navigation step (attention-dr step minus gradient-2d step on paper-clean, and the bare traced
 forward pass). One training batch (20 windows: forward, autograd backward, Adam step) is timed for
 each network. The machine may be shared: the load average is printed beside the timings.
@@ -20,7 +20,7 @@ import numpy as np
 
 
 def bench_training() -> dict:
-    """Wall seconds of `train_and_save` with the paper's config and the ablation, as `geomagnav
+    """Wall seconds of `train_and_save` with the default config and the ablation, as `geomagnav
     train` runs it: the whole command, and each network's survey, fit and calibration."""
     from geomagnav.experiments.scenario import load_scenario
     from geomagnav.learning.config import TrainingConfig
