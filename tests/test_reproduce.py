@@ -98,12 +98,13 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     seeds_md = (out / "tables" / "table2-seeds.md").read_text()
     assert "| Attention-DR (geomagnav) | 2 |" in seeds_md and "| Evolutionary | 2 |" in seeds_md
     check_report_in_chromium(out / "report.html", fig_ids, tables)
+    table2 = (out / "tables" / "table2.csv").read_text()
 
     again = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
                       progress=False, world_missions=2)
     assert again.seconds["runs"] < first.seconds["runs"]
-    assert "26 resumed" in (out / "report.html").read_text()
-    assert (out / "tables" / "table2.csv").read_text() == (out / "tables" / "table2.csv").read_text()
+    assert "35 resumed" in (out / "report.html").read_text()
+    assert (out / "tables" / "table2.csv").read_text() == table2
 
 
 def test_random_missions_are_seeded_valid_scenarios(tmp_path):
