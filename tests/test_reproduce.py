@@ -1,5 +1,6 @@
 """geomagnav reproduce (end to end with a small model) and bench robustness."""
 
+import hashlib
 import json
 import subprocess
 import sys
@@ -11,8 +12,8 @@ import pytest
 
 from geomagnav.errors import ConfigError, InputError
 from geomagnav.experiments.reproduce import noise_model, plan, reproduce, straight_line_km
-from geomagnav.experiments.robustness import (LEG_KM, random_mission, run_robustness,
-                                              scenario_toml)
+from geomagnav.experiments.robustness import (CRUST_NOTE, LEG_KM, crust_anomaly, random_mission,
+                                              run_robustness, scenario_toml, write_missions)
 from geomagnav.experiments.scenario import load_scenario
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -145,6 +146,49 @@ def test_robustness_benchmark(tmp_path):
     bad = subprocess.run([str(Path(sys.executable).parent / "geomagnav"), "bench", "nope"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown benchmark 'nope'" in bad.stderr
+
+
+def _missions_sha256(folder: Path) -> str:
+    h = hashlib.sha256()
+    for p in sorted(folder.iterdir()):
+        h.update(p.name.encode() + b"\0" + p.read_bytes())
+    return h.hexdigest()
+
+
+def test_mission_files_without_the_crust_are_unchanged(tmp_path):
+    """The files of missions 0-1 (and controls) as written before the crust option existed."""
+    for regions, sha in (("paper", "dc6ee85aa92459b0f36bbe284dd155f1449819e5d5b9699444ebbb1b12a8dfc3"),
+                         ("world", "4f9f7c745ea5949908d06ff4ddd37f0a52c270bda48d669ef674b9c83a30265c")):
+        write_missions(tmp_path / regions, 2, 0, True, regions)
+        assert _missions_sha256(tmp_path / regions / "missions") == sha
+
+
+def test_robustness_benchmark_over_the_crust_keeps_it_in_the_control(tmp_path):
+    (table,), fig = run_robustness(tmp_path, missions=2, methods=("oracle",), backend="serial",
+                                   progress=False, crust=True)
+    assert table.name == "robustness-crust" and fig.name == "robustness-crust.png"
+    assert CRUST_NOTE in table.notes and table.header[-1].startswith("Success without the anomalies (crust kept)")
+    assert (tmp_path / "robustness-crust.md").read_text() == table.markdown()
+    crust = {"type": "crust", "source": "wmmhr2025", "degrees": [16, 133]}
+    assert crust_anomaly() == crust
+    plain = json.loads(json.dumps(random_mission(0, 0)))
+    full = tomllib.loads((tmp_path / "missions" / "robust-0000-crust.toml").read_text())
+    control = tomllib.loads((tmp_path / "missions" / "robust-0000-crust-control.toml").read_text())
+    assert full["anomaly"] == [crust, *plain["anomaly"]] and control["anomaly"] == [crust]
+    for doc in (full, control):
+        assert {k: doc[k] for k in ("seed", "mission", "field", "projection", "sensors")} == \
+            {k: plain[k] for k in ("seed", "mission", "field", "projection", "sensors")}
+    sc = load_scenario(tmp_path / "missions" / "robust-0000-crust-control.toml")
+    assert [a.config.type for a in sc.field.anomalies] == ["crust"]
+    runs = {json.loads(f.read_text())["result"]["scenario"]: json.loads(f.read_text())["result"]
+            for f in (tmp_path / "runs").glob("*.json")}
+    path = tmp_path / "missions" / "robust-0001-crust.toml"
+    done = subprocess.run([str(Path(sys.executable).parent / "geomagnav"), "run", str(path), "-m",
+                           "oracle", "--json"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    replay = json.loads(done.stdout)
+    assert (replay["steps"], replay["distance_km"]) == (runs[replay["scenario"]]["steps"],
+                                                        runs[replay["scenario"]]["distance_km"])
 
 
 def test_bench_robustness_command_with_a_learned_navigator(tmp_path):

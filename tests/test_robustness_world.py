@@ -15,8 +15,9 @@ from geomagnav.errors import InputError
 from geomagnav.experiments.reproduce import straight_line_km
 from geomagnav.experiments.robustness import (ENDPOINT_NT, ISLAND_CLEARANCE_KM, ISLANDS, LEG_KM,
                                               OTHER_FIELDS, WORLD_REGIONS, ZONE_HALF_WIDTH_DEG, _km,
-                                              mission_docs, mission_region, route_ok, run_robustness,
-                                              scenario_toml, truth_group, world_mission)
+                                              CRUST_NOTE, crust_anomaly, mission_docs, mission_region,
+                                              route_ok, run_robustness, scenario_toml, truth_group,
+                                              world_mission, world_tables)
 from geomagnav.experiments.scenario import load_scenario, route_points
 from geomagnav.field import get_model
 
@@ -142,6 +143,23 @@ def test_tiny_world_benchmark_writes_region_and_truth_field_tables(tmp_path):
     assert saved == json.loads(json.dumps({k: v for k, v in world_mission(3, 0).items() if v != []}))
     runs = [json.loads(f.read_text())["result"] for f in (tmp_path / "runs").glob("*.json")]
     assert len(runs) == 28 and all({"miss_km", "straight_km", "fallback_steps"} <= set(r) for r in runs)
+
+
+def test_world_missions_over_the_crust_pair_with_the_plain_ones(docs):
+    crusted = mission_docs(7, 0, "world", crust=True)
+    for plain, doc in zip(docs, crusted):
+        assert doc["name"] == plain["name"] + "-crust" and "real crust" in doc["description"]
+        assert doc["anomaly"] == [crust_anomaly(), *plain["anomaly"]]
+        assert {k: v for k, v in doc.items() if k not in ("name", "description", "anomaly")} == \
+            {k: v for k, v in plain.items() if k not in ("name", "description", "anomaly")}
+    rec = {"reached": True, "distance_km": 200.0, "miss_km": 1.0}
+    results = {"oracle": [rec] * 7}
+    by_region, _ = world_tables(results, [190.0] * 7, crusted, results, "w")
+    clean = sum(not d["anomaly"] for d in docs[:7])
+    assert CRUST_NOTE in by_region.notes and f"7 missions, {clean} of them without anomalies" in by_region.notes[0]
+    assert "(crust kept)" in by_region.header[-1] and "real crust" in by_region.title
+    plain_table, _ = world_tables(results, [190.0] * 7, docs[:7], results, "w")
+    assert CRUST_NOTE not in plain_table.notes and "(crust kept)" not in plain_table.header[-1]
 
 
 def test_bench_command_rejects_unknown_regions_in_one_line(tmp_path):

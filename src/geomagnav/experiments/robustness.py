@@ -47,6 +47,14 @@ south-atlantic, indian, north-pacific-west, north-pacific-east, south-pacific), 
 
 Reported per region and method and per truth-field group ("training field" or "other
 model/epoch") and method, with the controls; `WORLD_METHODS` by default, oracle included.
+
+``--crust`` (`with_crust`) adds the real crust, NOAA's WMMHR2025 degrees 16-133
+(`geomagnav.field.anomalies.CrustAnomaly`, everywhere, on any main field), to every mission of
+either set, after the draws: route, made-up anomalies, noise and seed are those of the same
+mission without ``--crust``, so the two runs pair. The files are ``robust-XXXX-crust.toml`` and
+``world-XXXX-crust.toml``, the tables and figure ``*-crust``. The control keeps the crust: it is
+part of the real field, and the control removes only the made-up anomalies, so a mission and its
+control differ by those alone.
 """
 
 from __future__ import annotations
@@ -107,6 +115,7 @@ STORM_PROBABILITY = 0.3
 ENDPOINT_PROBABILITY = 0.25
 ENDPOINT_NT = (120.0, 600.0)
 MAX_DRAWS = 10_000
+CRUST_SUFFIX = "-crust"
 
 
 def _toml_value(v: Any) -> str:
@@ -310,6 +319,27 @@ def world_mission(index: int, seed: int) -> dict[str, Any]:
     }
 
 
+def crust_anomaly() -> dict[str, Any]:
+    """The ``[[anomaly]]`` table of the real crust: WMMHR2025 over its default degree band."""
+    from geomagnav.field.anomalies import CrustConfig
+
+    c = CrustConfig()
+    return {"type": c.type, "source": c.source, "degrees": list(c.degrees)}
+
+
+def with_crust(doc: dict[str, Any]) -> dict[str, Any]:
+    """Mission ``doc`` with the real crust (`crust_anomaly`) before its anomalies, named
+    ``<name>-crust``; everything else unchanged."""
+    return {**doc, "name": doc["name"] + CRUST_SUFFIX,
+            "description": doc["description"] + "; plus the real crust (WMMHR2025 degrees 16-133)",
+            "anomaly": [crust_anomaly(), *doc["anomaly"]]}
+
+
+def _crust_of(doc: dict[str, Any]) -> list[dict[str, Any]]:
+    """A mission's real-crust anomalies: what its control keeps (the rest are made up)."""
+    return [a for a in doc["anomaly"] if a["type"] == "crust"]
+
+
 def mission_region(index: int, regions: str) -> str:
     """The region of mission ``index``: "paper", or for ``world`` the round-robin of
     `WORLD_REGIONS`."""
@@ -330,11 +360,26 @@ def _median_cell(values: Sequence[float], digits: int = 3) -> str:
     return f"{np.median(finite):.{digits}f}" if finite else "—"
 
 
+CRUST_NOTE = ("Real crust: NOAA's WMMHR2025 degrees 16-133 added to every mission's main field; "
+              "the control keeps it (part of the real field) and removes only the made-up "
+              "anomalies, so \"without anomalies\" means without those.")
+
+
+def _control_header(crust: bool) -> str:
+    kept = " (crust kept)" if crust else ""
+    return f"Success without the anomalies{kept} [95% CI]"
+
+
+def _crust_title(crust: bool) -> str:
+    return ", over the real crust (WMMHR2025)" if crust else ""
+
+
 def robustness_table(results: dict[str, list[dict[str, Any]]], straight: Sequence[float],
-                     control: dict[str, list[dict[str, Any]]] | None = None) -> Table:
+                     control: dict[str, list[dict[str, Any]]] | None = None, crust: bool = False
+                     ) -> Table:
     """Per method: success rate with its Wilson 95% CI, the distance over the straight line, the
     median miss, and (with ``control``) the success rate on the same routes and noise without
-    the anomalies."""
+    the anomalies; ``crust``: the missions carry the real crust (name, title and notes say so)."""
     rows = []
     for m, recs in results.items():
         ratio = _ratios(recs, straight)
@@ -344,32 +389,37 @@ def robustness_table(results: dict[str, list[dict[str, Any]]], straight: Sequenc
                      _median_cell([as_float(r.get("miss_km")) for r in recs], 1),
                      *((_rate_cell(control[m]),) if control else ())))
     header = ("Method", "Missions", "Success rate [95% CI]", "Distance / straight line (mean ± std)",
-              "Median ratio", "Median miss (km)",
-              *(("Success without the anomalies [95% CI]",) if control else ()))
-    return Table("robustness", "Robustness: random missions, random anomalies, sensor noise",
+              "Median ratio", "Median miss (km)", *((_control_header(crust),) if control else ()))
+    return Table(f"robustness{CRUST_SUFFIX if crust else ''}",
+                 f"Robustness: random missions, random anomalies, sensor noise{_crust_title(crust)}",
                  header, tuple(rows),
                  ("Distance ratio over reached missions only; success = F(M_k) <= ε within 300 steps.",
                   "Miss: the truth distance from the arrival to the destination (UTM), every mission.",
                   "Without the anomalies: the same routes, noise and seeds with the anomalies removed "
-                  "(what the anomalies cost, apart from the route's geometry)."))
+                  "(what the anomalies cost, apart from the route's geometry).",
+                  *((CRUST_NOTE,) if crust else ())))
 
 
 def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[float],
                  docs: Sequence[dict[str, Any]], control: dict[str, list[dict[str, Any]]] | None = None,
                  name: str = "robustness-world") -> tuple[Table, Table]:
     """Two tables over world missions ``docs``: per region and method (then every region), and
-    per truth-field group and method; cells as `robustness_table`'s, medians for the ratio."""
+    per truth-field group and method; cells as `robustness_table`'s, medians for the ratio.
+    Missions with the real crust (`with_crust`) add a note; "without anomalies" counts the
+    made-up ones only."""
     regions = [mission_region(i, "world") for i in range(len(docs))]
     groups = [truth_group(d) for d in docs]
+    crust = any(_crust_of(d) for d in docs)
     header = ("Method", "Missions", "Success rate [95% CI]", "Median distance / straight line",
-              "Median miss (km)", *(("Success without the anomalies [95% CI]",) if control else ()))
-    clean = sum(not d["anomaly"] for d in docs)
+              "Median miss (km)", *((_control_header(crust),) if control else ()))
+    clean = sum(len(d["anomaly"]) == len(_crust_of(d)) for d in docs)
     same = " (their control is the same mission)" if control else ""
     notes = (f"{len(docs)} missions, {clean} of them without anomalies{same}; success = F(M_k) <= ε "
              "within 300 steps; distance ratio over reached missions, miss (truth distance from the "
              "arrival to the destination, UTM) over every mission.",
              "Truth field: the training field is WMM2020 at 2021.0 (what the learned navigators were "
-             "trained and calibrated on); other: IGRF-14, WMM2025 or WMM2020 at another epoch.")
+             "trained and calibrated on); other: IGRF-14, WMM2025 or WMM2020 at another epoch.",
+             *((CRUST_NOTE,) if crust else ()))
 
     def rows(labels: Sequence[str], order: Sequence[str]) -> tuple[tuple[str, ...], ...]:
         out = []
@@ -385,11 +435,12 @@ def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[fl
                             *((_rate_cell([control[m][i] for i in pick]),) if control else ())))
         return tuple(out)
 
-    by_region = Table(name, "World robustness: per ocean region (random missions, anomalies, noise)",
-                      ("Region", *header), rows(regions, [*WORLD_REGIONS, "all"]), notes)
-    by_field = Table(f"{name}-fields", "World robustness: per truth field (main-field model and epoch)",
-                     ("Truth field", *header), rows(groups, ["training field", "other model/epoch"]),
-                     notes)
+    by_region = Table(name, "World robustness: per ocean region (random missions, anomalies, noise)"
+                      + _crust_title(crust), ("Region", *header), rows(regions, [*WORLD_REGIONS, "all"]),
+                      notes)
+    by_field = Table(f"{name}-fields", "World robustness: per truth field (main-field model and epoch)"
+                     + _crust_title(crust), ("Truth field", *header),
+                     rows(groups, ["training field", "other model/epoch"]), notes)
     return by_region, by_field
 
 
@@ -457,26 +508,31 @@ def plot_world(path: Path, results: dict[str, list[dict[str, Any]]], docs: Seque
         return F.save(fig, path)
 
 
-def mission_docs(missions: int, seed: int, regions: str = "paper") -> list[dict[str, Any]]:
-    """The scenario mappings of missions 0..``missions``-1 of ``seed`` for ``regions``."""
+def mission_docs(missions: int, seed: int, regions: str = "paper", crust: bool = False
+                 ) -> list[dict[str, Any]]:
+    """The scenario mappings of missions 0..``missions``-1 of ``seed`` for ``regions``; with
+    ``crust``, each `with_crust`."""
     if regions not in REGION_SETS:
         raise InputError(f"unknown --regions {regions!r}; available: {', '.join(REGION_SETS)}")
     make = random_mission if regions == "paper" else world_mission
-    return [make(i, seed) for i in range(missions)]
+    docs = [make(i, seed) for i in range(missions)]
+    return [with_crust(d) for d in docs] if crust else docs
 
 
-def write_missions(root: Path, missions: int, seed: int, control: bool = True, regions: str = "paper"
-                   ) -> dict[str, list[tuple[str, str | None]]]:
+def write_missions(root: Path, missions: int, seed: int, control: bool = True, regions: str = "paper",
+                   crust: bool = False) -> dict[str, list[tuple[str, str | None]]]:
     """Write missions 0..``missions``-1 of ``seed`` (and, with ``control``, each without its
-    anomalies, suffix ``-control``) to ``root/missions``; suffix → [(path, content hash)]."""
-    return _write_docs(root, mission_docs(missions, seed, regions), control)
+    made-up anomalies, suffix ``-control``; the crust stays) to ``root/missions``; suffix →
+    [(path, content hash)]."""
+    return _write_docs(root, mission_docs(missions, seed, regions, crust), control)
 
 
 def _write_docs(root: Path, docs: Sequence[dict[str, Any]], control: bool
                 ) -> dict[str, list[tuple[str, str | None]]]:
     variants = {"": list(docs)}
     if control:
-        variants["-control"] = [{**d, "name": d["name"] + "-control", "anomaly": []} for d in docs]
+        variants["-control"] = [{**d, "name": d["name"] + "-control", "anomaly": _crust_of(d)}
+                                for d in docs]
     return {suffix: [resolve_mission(str(io.atomic_write_text(io.safe_path(root, f"missions/{d['name']}.toml"),
                                                               scenario_toml(d))), None) for d in group]
             for suffix, group in variants.items()}
@@ -515,16 +571,18 @@ def fly(root: Path, docs: Sequence[dict[str, Any]], seed: int, methods: Sequence
 def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
                    methods: Sequence[str] = DEFAULT_METHODS, backend: str = "processes",
                    workers: int | None = None, progress: bool = True,
-                   scheduler: str | None = None, control: bool = True, regions: str = "paper"
-                   ) -> tuple[list[Table], Path]:
+                   scheduler: str | None = None, control: bool = True, regions: str = "paper",
+                   crust: bool = False) -> tuple[list[Table], Path]:
     """Write the missions, fly every method on each (and, with ``control``, on the same missions
-    without their anomalies), and write the tables and the figure: ``robustness.*`` for the
-    paper's region, ``robustness-world.*`` and ``robustness-world-fields.*`` for ``world``."""
+    without their made-up anomalies), and write the tables and the figure: ``robustness.*`` for
+    the paper's region, ``robustness-world.*`` and ``robustness-world-fields.*`` for ``world``;
+    with ``crust`` (every mission over the real crust, `with_crust`) ``robustness-crust.*``,
+    ``robustness-world-crust.*`` and ``robustness-world-crust-fields.*``."""
     from geomagnav.experiments.reproduce import LEARNED, ensure_model
 
     if missions < 1:
         raise InputError(f"--missions must be >= 1, got {missions}")
-    docs = mission_docs(missions, seed, regions)
+    docs = mission_docs(missions, seed, regions, crust)
     _check_methods(methods)
     cores = check_backend(backend, scheduler, workers)
     root = io.output_dir(out)
@@ -533,12 +591,14 @@ def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
         model_dir, _ = ensure_model(root, None, False, cores)
     per, straight = fly(root, docs, seed, methods, model_dir, control, backend=backend,
                         workers=workers, scheduler=scheduler, progress=progress)
+    suffix = CRUST_SUFFIX if crust else ""
     if regions == "paper":
-        tables = [robustness_table(per[""], straight, per.get("-control"))]
-        fig = plot_robustness(root / "robustness.png", per[""], straight, per.get("-control"))
+        tables = [robustness_table(per[""], straight, per.get("-control"), crust)]
+        fig = plot_robustness(root / f"robustness{suffix}.png", per[""], straight, per.get("-control"))
     else:
-        tables = list(world_tables(per[""], straight, docs, per.get("-control")))
-        fig = plot_world(root / "robustness-world.png", per[""], docs)
+        tables = list(world_tables(per[""], straight, docs, per.get("-control"),
+                                   f"robustness-world{suffix}"))
+        fig = plot_world(root / f"robustness-world{suffix}.png", per[""], docs)
     for table in tables:
         io.atomic_write_text(root / f"{table.name}.md", table.markdown())
         io.atomic_write_text(root / f"{table.name}.csv", table.csv())
@@ -584,7 +644,10 @@ def bench_command(
     workers: Annotated[Optional[int], typer.Option(min=1, help="worker processes")] = None,
     scheduler: Annotated[Optional[str], typer.Option(
         help="Dask scheduler host:port (with --backend dask) [default: a LocalCluster on 127.0.0.1]")] = None,
-    control: Annotated[bool, typer.Option(help="also fly each mission without its anomalies")] = True,
+    control: Annotated[bool, typer.Option(
+        help="also fly each mission without its made-up anomalies (the crust stays)")] = True,
+    crust: Annotated[bool, typer.Option(
+        help="add the real crust (WMMHR2025 degrees 16-133) to every mission")] = False,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
 ) -> None:
     """Benchmarks beyond the paper; robustness: success rate and distance on random missions."""
@@ -600,7 +663,7 @@ def bench_command(
                        if m in registered)
     t0 = time.perf_counter()
     tables, fig = run_robustness(out, missions, seed, chosen, backend, workers, progress, scheduler,
-                                 control, regions)
+                                 control, regions, crust)
     for table in tables:
         typer.echo(table.markdown())
     typer.echo(f"wrote {fig} and {', '.join(f'{t.name}.md' for t in tables)} in "
