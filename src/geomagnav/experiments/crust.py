@@ -4,7 +4,8 @@ over the ``-crust`` scenarios beside the plain ones.
 `route_gradients` samples a scenario's straight legs and gives, per field source (the main
 field, each anomaly), the horizontal gradient of every element; `plot_route_gradients` draws
 them and `gradient_table` summarises them. `crust_table` builds the "real crust" table from run
-records (`geomagnav.experiments.run.run_one`), and `run_crust` flies the runs and writes both.
+records (`geomagnav.experiments.run.run_one`), and `run_crust` flies the runs and writes both;
+`crust_report` does the same for the real-crust section of ``geomagnav reproduce``.
 
 Units: gradients in nT/km; D and I in deg/km, and as nT-equivalent (H·∂D and F·∂I with the
 angle in radians, the field change across the gradient that the angle change stands for).
@@ -27,6 +28,7 @@ from geomagnav.field.elements import ELEMENT_NAMES, elements_from_xyz
 __all__ = [
     "CRUST_PAIRS",
     "DEFAULT_METHODS",
+    "REPORT_METHODS",
     "GRADIENT_ROUTES",
     "route_gradients",
     "plot_route_gradients",
@@ -34,6 +36,7 @@ __all__ = [
     "miss_distance_km",
     "crust_table",
     "run_crust",
+    "crust_report",
 ]
 
 # The paper's scenarios and their crust versions: (plain, crust, route label).
@@ -45,6 +48,9 @@ GRADIENT_ROUTES = (("paper-anomaly-crust", "§4.1/§4.2 route (22.6N 132.9E → 
                    ("paper-multi-crust", "§4.3 loop (four destinations)"))
 DEFAULT_METHODS = ("attention-dr", "gradient-2d", "evolutionary", "broyden", "signature", "mpc",
                    "oracle")
+# The navigators of the real-crust section of `geomagnav reproduce` (the ablations left out).
+REPORT_METHODS = ("attention-dr", "attention-dr-paper", "gradient-2d", "evolutionary", "broyden",
+                  "signature", "mpc", "oracle")
 ANGLES = ("D", "I")
 SOURCE_LABELS = {"crust": "crust (WMMHR2025)", "peaks": "eq 41 peaks", "dipole": "dipole",
                  "external": "external (B_d)"}
@@ -247,6 +253,32 @@ def crust_table(runs: Mapping[str, Mapping[str, Sequence[Mapping[str, Any]]]],
                   "ended on, every run, mean ± std."))
 
 
+def _fly_and_write(root: Path, tables_dir: Path, figure: Path, seeds: int, methods: Sequence[str],
+                   model_dir: str | None, backend: str, workers: int | None, scheduler: str | None,
+                   progress: bool) -> tuple[Table, Table, Path]:
+    """Fly ``methods`` on `CRUST_PAIRS` over seeds 0..``seeds``-1 (runs in ``root/runs``,
+    resumable), write both tables (Markdown, CSV) in ``tables_dir`` and the gradient figure."""
+    from geomagnav.experiments import io
+    from geomagnav.experiments.reproduce import LEARNED, model_context, model_overrides, straight_line_km
+    from geomagnav.experiments.sweep import Task, run_tasks
+
+    scenarios = [s for pair in CRUST_PAIRS for s in pair[:2]]
+    ctx = model_context(model_dir)
+    tasks = {(s, m): [Task(s, m, seed, model_overrides(m, model_dir),
+                           context=ctx if m in LEARNED else None) for seed in range(seeds)]
+             for s in scenarios for m in methods}
+    results, _ = run_tasks([t for ts in tasks.values() for t in ts], root, backend=backend,
+                           workers=workers, scheduler=scheduler, progress=progress, desc="crust")
+    runs = {s: {m: [results[t.key] for t in tasks[(s, m)]] for m in methods} for s in scenarios}
+    table = crust_table(runs, {s: straight_line_km(s) for s in scenarios})
+    routes = [(route_gradients(s), title) for s, title in GRADIENT_ROUTES]
+    grad_table = gradient_table(routes)
+    for t in (table, grad_table):
+        io.atomic_write_text(tables_dir / f"{t.name}.md", t.markdown())
+        io.atomic_write_text(tables_dir / f"{t.name}.csv", t.csv())
+    return table, grad_table, plot_route_gradients(figure, routes)
+
+
 def run_crust(out: str | Path, seeds: int = 10, methods: Sequence[str] = DEFAULT_METHODS,
               backend: str = "processes", workers: int | None = None, progress: bool = True,
               model_dir: str | None = None) -> tuple[Table, Table, Path]:
@@ -257,22 +289,30 @@ def run_crust(out: str | Path, seeds: int = 10, methods: Sequence[str] = DEFAULT
     ``model_dir``: the TA-LSTM weights of the learned navigators (None: the shipped ones).
     """
     from geomagnav.experiments import io
-    from geomagnav.experiments.reproduce import LEARNED, model_context, model_overrides, straight_line_km
-    from geomagnav.experiments.sweep import Task, run_tasks
 
     root = io.output_dir(out)
-    scenarios = [s for pair in CRUST_PAIRS for s in pair[:2]]
-    ctx = model_context(model_dir)
-    tasks = {(s, m): [Task(s, m, seed, model_overrides(m, model_dir),
-                           context=ctx if m in LEARNED else None) for seed in range(seeds)]
-             for s in scenarios for m in methods}
-    results, _ = run_tasks([t for ts in tasks.values() for t in ts], root, backend=backend,
-                           workers=workers, progress=progress, desc="crust")
-    runs = {s: {m: [results[t.key] for t in tasks[(s, m)]] for m in methods} for s in scenarios}
-    table = crust_table(runs, {s: straight_line_km(s) for s in scenarios})
-    routes = [(route_gradients(s), title) for s, title in GRADIENT_ROUTES]
-    grad_table = gradient_table(routes)
-    for t in (table, grad_table):
-        io.atomic_write_text(root / f"{t.name}.md", t.markdown())
-        io.atomic_write_text(root / f"{t.name}.csv", t.csv())
-    return table, grad_table, plot_route_gradients(root / "crust-gradients.png", routes)
+    return _fly_and_write(root, root, root / "crust-gradients.png", seeds, methods, model_dir,
+                          backend, workers, None, progress)
+
+
+def crust_report(root: Path, seeds: int, methods: Sequence[str], model_dir: str | None, *,
+                 backend: str = "processes", workers: int | None = None,
+                 scheduler: str | None = None, progress: bool = True) -> tuple[list[Table], list[Any]]:
+    """The real-crust section of ``geomagnav reproduce``: the `REPORT_METHODS` among ``methods``
+    on the paper's scenarios and their crust versions over seeds 0..``seeds``-1, into ``root``
+    (runs/, tables/, figures/; the plain scenarios' runs are those of the reproduction's seed
+    repeats and §4.3 statistics where they coincide); returns the real-crust and gradient
+    tables and the gradient figure (`report.Figure`)."""
+    from geomagnav.experiments.report import Figure
+
+    chosen = [m for m in REPORT_METHODS if m in methods]
+    table, grad_table, path = _fly_and_write(root, root / "tables",
+                                             root / "figures" / "crust_gradients.png", seeds, chosen,
+                                             model_dir, backend, workers, scheduler, progress)
+    label = f"beyond the paper, seeds 0..{seeds - 1}, each scenario beside its crust version"
+    tables = [Table(table.name, f"{table.title}; {label}", table.header, table.rows, table.notes),
+              grad_table]
+    return tables, [Figure("crust-gradients", path,
+                           "Beyond the paper: horizontal gradient |∇E| of each element along the "
+                           "paper's routes, of the main field (WMM2020), the eq 41 anomaly and the "
+                           "real crust (WMMHR2025 degrees 16-133); D and I as nT-equivalent.")]

@@ -9,7 +9,9 @@ Table 1-2 runs; and ``--runs`` seeded runs of attention-dr and gradient-2d on ``
 the §4.3 statistics; (3) write the acceptance targets (measured, PASS/FAIL), Tables 1, 2 and their
 seed repeats, the §4.3 statistics (Markdown + CSV), the figures (PNG) and ``report.html``; beyond
 the paper, a small world robustness section (``--world-missions``,
-`geomagnav.experiments.robustness.world_report`).
+`geomagnav.experiments.robustness.world_report`) and the real crust (``--crust-seeds``,
+`geomagnav.experiments.crust.crust_report`: the paper's scenarios beside their WMMHR2025-crust
+versions, the gradients along the routes).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import typer
 
 from geomagnav.errors import ConfigError, ModelFileError
 from geomagnav.experiments import io
+from geomagnav.experiments.crust import crust_report
 from geomagnav.experiments.report import Figure, write_report
 from geomagnav.experiments.robustness import REPORT_WORLD_MISSIONS, world_report
 from geomagnav.experiments.stats import as_float, summarize
@@ -44,6 +47,7 @@ TRAJECTORY_RUNNER = "geomagnav.experiments.reproduce:run_with_trajectory"
 TRAJECTORY_COLUMNS = ("lat", "lon", "leg", "k", "heading_exec", "bearing_true", "objective",
                       "diag_eta", "diag_theta_calc", "diag_theta_pred")
 TRAJECTORY_PREFIXES = ("F_", "diag_alpha_", "diag_beta_")
+REPORT_CRUST_SEEDS = 10  # seeds 0-9 of the real-crust section
 
 
 def registered_navigators() -> tuple[str, ...]:
@@ -333,7 +337,8 @@ def reproduce(out: str | Path = "results", runs: int = 50, *, seeds: int = 10,
               backend: str = "processes", workers: int | None = None,
               scheduler: str | None = None, model: Path | None = None, retrain: bool = False,
               extras: bool = True, progress: bool = True,
-              world_missions: int = REPORT_WORLD_MISSIONS) -> ReproduceOutcome:
+              world_missions: int = REPORT_WORLD_MISSIONS, crust_seeds: int = REPORT_CRUST_SEEDS
+              ) -> ReproduceOutcome:
     """Run the reproduction into ``out`` (see the module docstring); returns what it wrote."""
     if runs < 2:
         raise ConfigError(f"--runs must be >= 2 for a confidence interval, got {runs}")
@@ -341,6 +346,8 @@ def reproduce(out: str | Path = "results", runs: int = 50, *, seeds: int = 10,
         raise ConfigError(f"--seeds must be >= 0, got {seeds}")
     if world_missions < 0:
         raise ConfigError(f"--world-missions must be >= 0, got {world_missions}")
+    if crust_seeds < 0:
+        raise ConfigError(f"--crust-seeds must be >= 0, got {crust_seeds}")
     cores = check_backend(backend, scheduler, workers)
     t0 = time.perf_counter()
     root = io.output_dir(out)
@@ -360,8 +367,14 @@ def reproduce(out: str | Path = "results", runs: int = 50, *, seeds: int = 10,
                                                 backend=backend, workers=workers,
                                                 scheduler=scheduler, progress=progress)
         tables, figs = tables + world_tables, figs + world_figs
+    t_world = time.perf_counter()
+    if crust_seeds:
+        crust_tables, crust_figs = crust_report(root, crust_seeds, methods, model_dir,
+                                                backend=backend, workers=workers,
+                                                scheduler=scheduler, progress=progress)
+        tables, figs = tables + crust_tables, figs + crust_figs
     seconds = {"model": t_model - t0, "runs": t_runs - t_model, "outputs": t_outputs - t_runs,
-               "world": time.perf_counter() - t_outputs}
+               "world": t_world - t_outputs, "crust": time.perf_counter() - t_world}
     seconds["total"] = time.perf_counter() - t0
     details = [("package version", io.package_version()), ("model", model_how),
                ("runs", f"{len(everything)} ({resumed} resumed from {root / 'runs'})"),
@@ -398,11 +411,14 @@ def reproduce_command(
     progress: Annotated[bool, typer.Option(help="show progress bars")] = True,
     world_missions: Annotated[int, typer.Option(
         min=0, help="world robustness missions for the report, beyond the paper (0: none)")] = REPORT_WORLD_MISSIONS,
+    crust_seeds: Annotated[int, typer.Option(
+        min=0, help="seeds of the real-crust section, beyond the paper (0: none)")] = REPORT_CRUST_SEEDS,
 ) -> None:
     """Reproduce the paper's §4: Tables 1-2 (+ seed spread), §4.3 statistics, Figs 6-13, report.html."""
     outcome = reproduce(out, runs, seeds=seeds, backend=backend, workers=workers,
                         scheduler=scheduler, model=model, retrain=retrain,
-                        extras=extras, progress=progress, world_missions=world_missions)
+                        extras=extras, progress=progress, world_missions=world_missions,
+                        crust_seeds=crust_seeds)
     for t in outcome.tables:
         typer.echo(t.markdown())
     typer.echo(f"wrote {len(outcome.tables)} tables, {len(outcome.figures)} figures and "
