@@ -70,14 +70,15 @@ def small_model(tmp_path_factory):
 def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_model):
     out = tmp_path / "results"
     first = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
-                      progress=False, world_missions=2)
+                      progress=False, world_missions=2, crust_seeds=1)
     tables = ["targets", "table1", "table2", "table1-seeds", "table2-seeds", "multi",
-              "world-robustness", "world-robustness-fields"]
+              "world-robustness", "world-robustness-fields", "crust", "crust-gradients"]
     names = {p.name for p in (out / "tables").iterdir()}
     assert names == {f"{t}.{e}" for t in tables for e in ("md", "csv")}
     fig_ids = [f.id for f in first.figures]
     assert set(fig_ids) >= {"fig6", "fig7", "fig9", "fig10", "fig11", "fig12", "fig13",
-                            "attention-paper-clean", "attention-paper-anomaly", "world-robustness"}
+                            "attention-paper-clean", "attention-paper-anomaly", "world-robustness",
+                            "crust-gradients"}
     assert all(f.path.read_bytes().startswith(PNG) for f in first.figures)
     t1 = (out / "tables" / "table1.md").read_text()
     assert "| Attention-DR | paper | (20.812°N, 135.954°E) | 380.721 | 85 |" in t1
@@ -87,7 +88,10 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     summary = json.loads((out / "summary.json").read_text())
     assert summary["version"] and len(summary["config_hash"]) == 64
     run_files = list((out / "runs").glob("*.json"))
-    assert len(run_files) == 4 * 2 + 2 + 3 * 3 + 4 * 2 * 2 + 2 * 3  # tables, multi figure, stats, seeds, world missions × methods
+    # tables, multi figure, stats, seeds, world missions × methods, then the crust section's
+    # seed 0 of the three crust scenarios and of paper-multi for evolutionary (the plain
+    # scenarios' others are the seed repeats' and the statistics' runs)
+    assert len(run_files) == 4 * 2 + 2 + 3 * 3 + 4 * 2 * 2 + 2 * 3 + 3 * 4 + 1
     world = (out / "tables" / "world-robustness.md").read_text()
     assert "beyond the paper, 2 missions" in world and "| paper | Attention-DR (geomagnav) | 1 |" in world
     assert "| north-atlantic | Evolutionary | 1 |" in world and "| all | 2-D approach | 2 |" in world
@@ -98,10 +102,16 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     assert "| paper-multi | attention-dr |" in targets and ("PASS" in targets or "FAIL" in targets)
     seeds_md = (out / "tables" / "table2-seeds.md").read_text()
     assert "| Attention-DR (geomagnav) | 2 |" in seeds_md and "| Evolutionary | 2 |" in seeds_md
+    crust = (out / "tables" / "crust.md").read_text()
+    assert "beyond the paper, seeds 0..0" in crust
+    for route in ("§4.1", "§4.2", "§4.3"):
+        for label in ("Attention-DR (geomagnav)", "Attention-DR (as printed)", "2-D approach", "Evolutionary"):
+            assert f"| {route} | {label} | 1 |" in crust
+    assert "| §4.1/§4.2 route" in (out / "tables" / "crust-gradients.md").read_text()
     check_report_in_chromium(out / "report.html", fig_ids, tables)
 
     again = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
-                      progress=False, world_missions=2)
+                      progress=False, world_missions=2, crust_seeds=1)
     assert again.seconds["runs"] < first.seconds["runs"]
     assert "26 resumed" in (out / "report.html").read_text()
     assert (out / "tables" / "table2.csv").read_text() == (out / "tables" / "table2.csv").read_text()

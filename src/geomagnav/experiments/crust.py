@@ -255,9 +255,10 @@ def crust_table(runs: Mapping[str, Mapping[str, Sequence[Mapping[str, Any]]]],
 
 def _fly_and_write(root: Path, tables_dir: Path, figure: Path, seeds: int, methods: Sequence[str],
                    model_dir: str | None, backend: str, workers: int | None, scheduler: str | None,
-                   progress: bool) -> tuple[Table, Table, Path]:
+                   progress: bool, label: str = "") -> tuple[Table, Table, Path]:
     """Fly ``methods`` on `CRUST_PAIRS` over seeds 0..``seeds``-1 (runs in ``root/runs``,
-    resumable), write both tables (Markdown, CSV) in ``tables_dir`` and the gradient figure."""
+    resumable), write both tables (Markdown, CSV) in ``tables_dir`` and the gradient figure;
+    ``label`` is appended to the real-crust table's title."""
     from geomagnav.experiments import io
     from geomagnav.experiments.reproduce import LEARNED, model_context, model_overrides, straight_line_km
     from geomagnav.experiments.sweep import Task, run_tasks
@@ -271,6 +272,8 @@ def _fly_and_write(root: Path, tables_dir: Path, figure: Path, seeds: int, metho
                            workers=workers, scheduler=scheduler, progress=progress, desc="crust")
     runs = {s: {m: [results[t.key] for t in tasks[(s, m)]] for m in methods} for s in scenarios}
     table = crust_table(runs, {s: straight_line_km(s) for s in scenarios})
+    if label:
+        table = Table(table.name, f"{table.title}; {label}", table.header, table.rows, table.notes)
     routes = [(route_gradients(s), title) for s, title in GRADIENT_ROUTES]
     grad_table = gradient_table(routes)
     for t in (table, grad_table):
@@ -306,13 +309,11 @@ def crust_report(root: Path, seeds: int, methods: Sequence[str], model_dir: str 
     from geomagnav.experiments.report import Figure
 
     chosen = [m for m in REPORT_METHODS if m in methods]
+    label = f"beyond the paper, seeds 0..{seeds - 1}, each scenario beside its crust version"
     table, grad_table, path = _fly_and_write(root, root / "tables",
                                              root / "figures" / "crust_gradients.png", seeds, chosen,
-                                             model_dir, backend, workers, scheduler, progress)
-    label = f"beyond the paper, seeds 0..{seeds - 1}, each scenario beside its crust version"
-    tables = [Table(table.name, f"{table.title}; {label}", table.header, table.rows, table.notes),
-              grad_table]
-    return tables, [Figure("crust-gradients", path,
-                           "Beyond the paper: horizontal gradient |∇E| of each element along the "
-                           "paper's routes, of the main field (WMM2020), the eq 41 anomaly and the "
-                           "real crust (WMMHR2025 degrees 16-133); D and I as nT-equivalent.")]
+                                             model_dir, backend, workers, scheduler, progress, label)
+    caption = ("Beyond the paper: horizontal gradient |∇E| of each element along the paper's "
+               "routes, of the main field (WMM2020), the eq 41 anomaly and the real crust "
+               "(WMMHR2025 degrees 16-133); D and I as nT-equivalent.")
+    return [table, grad_table], [Figure("crust-gradients", path, caption)]
