@@ -113,7 +113,7 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     again = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
                       progress=False, world_missions=2, crust_seeds=1)
     assert again.seconds["runs"] < first.seconds["runs"]
-    assert "26 resumed" in (out / "report.html").read_text()
+    assert "35 resumed" in (out / "report.html").read_text()  # tables, multi figure, stats, seeds
     assert (out / "tables" / "table2.csv").read_text() == (out / "tables" / "table2.csv").read_text()
 
 
