@@ -28,7 +28,6 @@ from geomagnav.field.elements import ELEMENT_NAMES, elements_from_xyz
 __all__ = [
     "CRUST_PAIRS",
     "DEFAULT_METHODS",
-    "REPORT_METHODS",
     "GRADIENT_ROUTES",
     "route_gradients",
     "plot_route_gradients",
@@ -48,9 +47,6 @@ GRADIENT_ROUTES = (("paper-anomaly-crust", "§4.1/§4.2 route (22.6N 132.9E → 
                    ("paper-multi-crust", "§4.3 loop (four destinations)"))
 DEFAULT_METHODS = ("attention-dr", "gradient-2d", "evolutionary", "broyden", "signature", "mpc",
                    "oracle")
-# The navigators of the real-crust section of `geomagnav reproduce` (the ablations left out).
-REPORT_METHODS = ("attention-dr", "attention-dr-paper", "gradient-2d", "evolutionary", "broyden",
-                  "signature", "mpc", "oracle")
 ANGLES = ("D", "I")
 SOURCE_LABELS = {"crust": "crust (WMMHR2025)", "peaks": "eq 41 peaks", "dipole": "dipole",
                  "external": "external (B_d)"}
@@ -301,17 +297,16 @@ def run_crust(out: str | Path, seeds: int = 10, methods: Sequence[str] = DEFAULT
 def crust_report(root: Path, seeds: int, methods: Sequence[str], model_dir: str | None, *,
                  backend: str = "processes", workers: int | None = None,
                  scheduler: str | None = None, progress: bool = True) -> tuple[list[Table], list[Any]]:
-    """The real-crust section of ``geomagnav reproduce``: the `REPORT_METHODS` among ``methods``
-    on the paper's scenarios and their crust versions over seeds 0..``seeds``-1, into ``root``
+    """The real-crust section of ``geomagnav reproduce``: every navigator of ``methods`` on the
+    paper's scenarios and their crust versions over seeds 0..``seeds``-1, into ``root``
     (runs/, tables/, figures/; the plain scenarios' runs are those of the reproduction's seed
     repeats and §4.3 statistics where they coincide); returns the real-crust and gradient
     tables and the gradient figure (`report.Figure`)."""
     from geomagnav.experiments.report import Figure
 
-    chosen = [m for m in REPORT_METHODS if m in methods]
     label = f"beyond the paper, seeds 0..{seeds - 1}, each scenario beside its crust version"
     table, grad_table, path = _fly_and_write(root, root / "tables",
-                                             root / "figures" / "crust_gradients.png", seeds, chosen,
+                                             root / "figures" / "crust_gradients.png", seeds, methods,
                                              model_dir, backend, workers, scheduler, progress, label)
     caption = ("Beyond the paper: horizontal gradient |∇E| of each element along the paper's "
                "routes, of the main field (WMM2020), the eq 41 anomaly and the real crust "
