@@ -1,5 +1,6 @@
 """geomagnav reproduce (end to end with a small model) and bench robustness."""
 
+import hashlib
 import json
 import subprocess
 import sys
@@ -11,8 +12,8 @@ import pytest
 
 from geomagnav.errors import ConfigError, InputError
 from geomagnav.experiments.reproduce import noise_model, plan, reproduce, straight_line_km
-from geomagnav.experiments.robustness import (LEG_KM, random_mission, run_robustness,
-                                              scenario_toml)
+from geomagnav.experiments.robustness import (CRUST_NOTE, LEG_KM, crust_anomaly, random_mission,
+                                              run_robustness, scenario_toml, write_missions)
 from geomagnav.experiments.scenario import load_scenario
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -69,14 +70,15 @@ def small_model(tmp_path_factory):
 def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_model):
     out = tmp_path / "results"
     first = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
-                      progress=False, world_missions=2)
+                      progress=False, world_missions=2, crust_seeds=1)
     tables = ["targets", "table1", "table2", "table1-seeds", "table2-seeds", "multi",
-              "world-robustness", "world-robustness-fields"]
+              "world-robustness", "world-robustness-fields", "crust", "crust-gradients"]
     names = {p.name for p in (out / "tables").iterdir()}
     assert names == {f"{t}.{e}" for t in tables for e in ("md", "csv")}
     fig_ids = [f.id for f in first.figures]
     assert set(fig_ids) >= {"fig6", "fig7", "fig9", "fig10", "fig11", "fig12", "fig13",
-                            "attention-paper-clean", "attention-paper-anomaly", "world-robustness"}
+                            "attention-paper-clean", "attention-paper-anomaly", "world-robustness",
+                            "crust-gradients"}
     assert all(f.path.read_bytes().startswith(PNG) for f in first.figures)
     t1 = (out / "tables" / "table1.md").read_text()
     assert "| Attention-DR | paper | (20.812°N, 135.954°E) | 380.721 | 85 |" in t1
@@ -86,7 +88,10 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     summary = json.loads((out / "summary.json").read_text())
     assert summary["version"] and len(summary["config_hash"]) == 64
     run_files = list((out / "runs").glob("*.json"))
-    assert len(run_files) == 4 * 2 + 2 + 3 * 3 + 4 * 2 * 2 + 2 * 3  # tables, multi figure, stats, seeds, world missions × methods
+    # tables, multi figure, stats, seeds, world missions × methods, then the crust section's
+    # seed 0 of the three crust scenarios and of paper-multi for evolutionary (the plain
+    # scenarios' others are the seed repeats' and the statistics' runs)
+    assert len(run_files) == 4 * 2 + 2 + 3 * 3 + 4 * 2 * 2 + 2 * 3 + 3 * 4 + 1
     world = (out / "tables" / "world-robustness.md").read_text()
     assert "beyond the paper, 2 missions" in world and "| paper | Attention-DR (geomagnav) | 1 |" in world
     assert "| north-atlantic | Evolutionary | 1 |" in world and "| all | 2-D approach | 2 |" in world
@@ -97,13 +102,19 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     assert "| paper-multi | attention-dr |" in targets and ("PASS" in targets or "FAIL" in targets)
     seeds_md = (out / "tables" / "table2-seeds.md").read_text()
     assert "| Attention-DR (geomagnav) | 2 |" in seeds_md and "| Evolutionary | 2 |" in seeds_md
+    crust = (out / "tables" / "crust.md").read_text()
+    assert "beyond the paper, seeds 0..0" in crust
+    for route in ("§4.1", "§4.2", "§4.3"):
+        for label in ("Attention-DR (geomagnav)", "Attention-DR (as printed)", "2-D approach", "Evolutionary"):
+            assert f"| {route} | {label} | 1 |" in crust
+    assert "| §4.1/§4.2 route" in (out / "tables" / "crust-gradients.md").read_text()
     check_report_in_chromium(out / "report.html", fig_ids, tables)
     table2 = (out / "tables" / "table2.csv").read_text()
 
     again = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
-                      progress=False, world_missions=2)
+                      progress=False, world_missions=2, crust_seeds=1)
     assert again.seconds["runs"] < first.seconds["runs"]
-    assert "35 resumed" in (out / "report.html").read_text()
+    assert "35 resumed" in (out / "report.html").read_text()  # tables, multi figure, stats, seeds
     assert (out / "tables" / "table2.csv").read_text() == table2
 
 
@@ -146,6 +157,49 @@ def test_robustness_benchmark(tmp_path):
     bad = subprocess.run([str(Path(sys.executable).parent / "geomagnav"), "bench", "nope"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown benchmark 'nope'" in bad.stderr
+
+
+def _missions_sha256(folder: Path) -> str:
+    h = hashlib.sha256()
+    for p in sorted(folder.iterdir()):
+        h.update(p.name.encode() + b"\0" + p.read_bytes())
+    return h.hexdigest()
+
+
+def test_mission_files_without_the_crust_are_unchanged(tmp_path):
+    """The files of missions 0-1 (and controls) as written before the crust option existed."""
+    for regions, sha in (("paper", "dc6ee85aa92459b0f36bbe284dd155f1449819e5d5b9699444ebbb1b12a8dfc3"),
+                         ("world", "4f9f7c745ea5949908d06ff4ddd37f0a52c270bda48d669ef674b9c83a30265c")):
+        write_missions(tmp_path / regions, 2, 0, True, regions)
+        assert _missions_sha256(tmp_path / regions / "missions") == sha
+
+
+def test_robustness_benchmark_over_the_crust_keeps_it_in_the_control(tmp_path):
+    (table,), fig = run_robustness(tmp_path, missions=2, methods=("oracle",), backend="serial",
+                                   progress=False, crust=True)
+    assert table.name == "robustness-crust" and fig.name == "robustness-crust.png"
+    assert CRUST_NOTE in table.notes and table.header[-1].startswith("Success without the anomalies (crust kept)")
+    assert (tmp_path / "robustness-crust.md").read_text() == table.markdown()
+    crust = {"type": "crust", "source": "wmmhr2025", "degrees": [16, 133]}
+    assert crust_anomaly() == crust
+    plain = json.loads(json.dumps(random_mission(0, 0)))
+    full = tomllib.loads((tmp_path / "missions" / "robust-0000-crust.toml").read_text())
+    control = tomllib.loads((tmp_path / "missions" / "robust-0000-crust-control.toml").read_text())
+    assert full["anomaly"] == [crust, *plain["anomaly"]] and control["anomaly"] == [crust]
+    for doc in (full, control):
+        assert {k: doc[k] for k in ("seed", "mission", "field", "projection", "sensors")} == \
+            {k: plain[k] for k in ("seed", "mission", "field", "projection", "sensors")}
+    sc = load_scenario(tmp_path / "missions" / "robust-0000-crust-control.toml")
+    assert [a.config.type for a in sc.field.anomalies] == ["crust"]
+    runs = {json.loads(f.read_text())["result"]["scenario"]: json.loads(f.read_text())["result"]
+            for f in (tmp_path / "runs").glob("*.json")}
+    path = tmp_path / "missions" / "robust-0001-crust.toml"
+    done = subprocess.run([str(Path(sys.executable).parent / "geomagnav"), "run", str(path), "-m",
+                           "oracle", "--json"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    replay = json.loads(done.stdout)
+    assert (replay["steps"], replay["distance_km"]) == (runs[replay["scenario"]]["steps"],
+                                                        runs[replay["scenario"]]["distance_km"])
 
 
 def test_bench_robustness_command_with_a_learned_navigator(tmp_path):
