@@ -30,7 +30,7 @@ def test_attention_dr_follows_algorithm_1_and_records_diagnostics():
     t = r.trajectory
     assert r.reached
     first = t["heading_cmd"][:2]
-    assert (first[1] - first[0]) % 360.0 == pytest.approx(90.0)  # probes straddle θ̄_0 by ∓45°
+    np.testing.assert_allclose(first, [0.0, 90.0])  # Algorithm 1's probes θ1, θ2
     T = load_predictor(None).window
     eta = t["diag_eta"]
     assert np.isnan(eta[:2]).all() and np.isfinite(eta[2:T]).all()  # fused from the end of the probes
@@ -60,6 +60,11 @@ def test_fixed_eta_one_is_the_gradient_navigator():
              gradient_damping=1.0).trajectory
     d = _run("gradient-2d", components=["F", "I"]).trajectory
     np.testing.assert_allclose(c["heading_cmd"], d["heading_cmd"])
+
+
+def test_straddle_probes_need_a_model_that_predicts_before_any_move():
+    with pytest.raises(ModelFileError, match="region-free inputs.*needs probes = 'north-east'"):
+        get_navigator("attention-dr", {"probes": "straddle"})
 
 
 def test_north_east_probes_as_printed():

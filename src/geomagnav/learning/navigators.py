@@ -183,6 +183,9 @@ class _Learned(Navigator):
         self.predicts_from_start = self.predictor.padded and self.use_network
         if self.straddle and not self.predictor.padded:
             raise ModelFileError(f"model {p.model or 'default'} was trained without pad; {self.name} needs probes = 'north-east'")
+        if self.straddle and self.predictor.anchor_frame:
+            raise ModelFileError(f"model {p.model or 'default'} reads the field only after the probes (region-free inputs); "
+                                 f"{self.name} needs probes = 'north-east'")
 
     def reset(self, destination: Destination, first_observation: Observation) -> None:
         p = self.params
