@@ -11,12 +11,15 @@ from __future__ import annotations
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from geomagnav.errors import ConfigError
+from geomagnav.field import BlackoutWarning, CautionWarning
 from geomagnav.field.field import GeomagneticField
 from geomagnav.learning.calibration import ErrorModel, fit_error_mle
 from geomagnav.learning.config import REGION_FREE, TrainingConfig
@@ -111,6 +114,16 @@ def leg_spec(spec: MissionSpec, a, b, legs: str = "pairs", **changes) -> Mission
     return replace(spec, start=a, waypoints=(b,), projection=leg_projection(a, b, spec.projection, legs), **changes)
 
 
+@contextmanager
+def _survey_field():
+    """Silence NOAA's caution/blackout warnings for the readings of a survey or calibration leg:
+    a survey leg's course excursions may graze a caution zone, which is data, not a user's mission."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BlackoutWarning)
+        warnings.simplefilter("ignore", CautionWarning)
+        yield
+
+
 def _workers(requested: int | None) -> int:
     """Worker processes: ``requested``, or one per CPU."""
     return requested or max(1, os.cpu_count() or 1)
@@ -134,8 +147,9 @@ def _fly_survey_leg(i: int) -> LegRecords:
     data, plans = _SURVEY
     spec, seed = plans[i]
     gens = mission_generators(seed)
-    result = run_mission(spec, SurveyNavigator(data.excursion_deg, data.excursion_corr, gens["navigator"]),
-                         generators=gens)
+    with _survey_field():
+        result = run_mission(spec, SurveyNavigator(data.excursion_deg, data.excursion_corr, gens["navigator"]),
+                             generators=gens)
     a, b = spec.start, spec.waypoints[0]
     dest = Destination(spec.signature(*b), spec.signature(*a), spec.epsilon[0], spec.components, spec.measure)
     east, north = spec.projection.forward(*b)
@@ -183,7 +197,8 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
             gens = mission_generators(int(seed))
             nav = cls(cls.Params(fixed_eta=1.0, calibration_window=window), gens["navigator"], predictor=predictor)
             leg = leg_spec(spec, a, b, legs, epsilon=spec.epsilon[:1])
-            result = run_mission(leg, nav, generators=gens)
+            with _survey_field():
+                result = run_mission(leg, nav, generators=gens)
             if (result.reached or not reached_only) and "diag_error" in result.trajectory:  # absent: leg < T steps
                 errors.append(result.trajectory["diag_error"])
                 togo.append(result.trajectory.get("diag_togo_km", np.full(len(errors[-1]), np.nan)))
