@@ -142,10 +142,6 @@ def scenario_toml(doc: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _utm_zone(lon: float) -> int:
-    return int((lon + 180.0) // 6.0) + 1
-
-
 def _route_point(rng: np.random.Generator, a, b) -> tuple[float, float]:
     t = rng.uniform(0.2, 0.8)
     return (a[0] + t * (b[0] - a[0]) + rng.normal(0, 0.3), a[1] + t * (b[1] - a[1]) + rng.normal(0, 0.3))
@@ -171,13 +167,13 @@ def _route_anomalies(rng: np.random.Generator, a, b) -> list[dict[str, Any]]:
 
 def random_mission(index: int, seed: int) -> dict[str, Any]:
     """The scenario mapping of robustness mission ``index`` (see the module docstring)."""
-    from geomagnav.geo import UTMProjection
+    from geomagnav.geo.utm import UTMProjection, utm_zone
 
     rng = np.random.default_rng(np.random.SeedSequence([seed, index]))
     while True:
         a = (rng.uniform(*REGION_LAT), rng.uniform(*REGION_LON))
         b = (rng.uniform(*REGION_LAT), rng.uniform(*REGION_LON))
-        zone = _utm_zone(0.5 * (a[1] + b[1]))
+        zone = utm_zone(0.5 * (a[1] + b[1]))
         e, n = UTMProjection(zone, True, "intl").forward(np.array([a[0], b[0]]), np.array([a[1], b[1]]))
         if LEG_KM[0] <= math.hypot(e[1] - e[0], n[1] - n[0]) / 1000.0 <= LEG_KM[1]:
             break
@@ -221,12 +217,12 @@ def route_ok(a, b, region: str, model, epoch: float) -> dict[str, Any] | None:
     (open water, length, UTM zone width, H >= 6000 nT along it; module docstring), else None."""
     from geomagnav.experiments.scenario import route_points
     from geomagnav.field.models import CAUTION_H_NT
-    from geomagnav.geo import UTMProjection
+    from geomagnav.geo.utm import UTMProjection, utm_zone
 
     if region == "paper" and any(_km(p, c) < ISLAND_CLEARANCE_KM for p in (a, b) for c in ISLANDS):
         return None
     mid_lat, mid_lon = 0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])
-    zone, northern = _utm_zone(_wrap_lon(mid_lon)), mid_lat >= 0.0
+    zone, northern = utm_zone(_wrap_lon(mid_lon)), mid_lat >= 0.0
     proj = UTMProjection(zone, northern, "intl")
     e, n = proj.forward(np.array([a[0], b[0]]), np.array([a[1], b[1]]))
     if not LEG_KM[0] <= math.hypot(e[1] - e[0], n[1] - n[0]) / 1000.0 <= LEG_KM[1]:

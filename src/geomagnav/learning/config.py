@@ -66,11 +66,16 @@ class Box(_Strict):
             raise ValueError("box needs lat_min < lat_max and lon_min < lon_max")
         return self
 
-    def contains(self, lat, lon):
-        """Whether (lat, lon) degrees lie in the box (longitudes compared modulo 360)."""
+    def contains(self, lat, lon, interior: bool = False):
+        """Whether (lat, lon) degrees lie in the box, its edges included (with ``interior``, not on
+        them); longitudes compared modulo 360."""
         lat, lon = np.asarray(lat, float), np.asarray(lon, float)
         east = (lon - self.lon_min) % 360.0
-        inside = (lat >= self.lat_min) & (lat <= self.lat_max) & (east <= self.lon_max - self.lon_min)
+        width = self.lon_max - self.lon_min
+        if interior:
+            inside = (lat > self.lat_min) & (lat < self.lat_max) & (east > 0.0) & (east < width)
+        else:
+            inside = (lat >= self.lat_min) & (lat <= self.lat_max) & (east <= width)
         return bool(inside) if inside.ndim == 0 else inside
 
 

@@ -40,8 +40,6 @@ __all__ = ["FeatureBuilder", "LegRecords", "Windows", "SurveyNavigator", "window
            "split_missions", "data_hash", "records_from_trajectory", "observations_from_trajectory", "sample_legs", "leg_projection",
            "anchor_frame", "to_anchor_frame", "DestinationTrack"]
 
-
-
 DELTA_CAP_KM = 1000.0  # |Δ| beyond this is clipped (eq 7 under an ill-conditioned or corrupted J)
 # The main field's horizontal gradient |∂(Bx, By, Bz)/∂(north, east)| (Frobenius) is at most 16.3 nT/km
 # over |lat| <= 60° outside the caution zones (WMM2020, 2021.0, sea level, 1° grid; docs/paper.md): a
@@ -114,7 +112,7 @@ class FeatureBuilder:
     S_k - S_d; ``leg``: S_o - S_d; ``origin``: S_o (S_o is the signature of the leg's planned
     origin given in the `Destination`). Units those of `FieldElements` (nT, degrees).
     ``delta``: eq 7's Δ_k (north, east) km from a gradient estimator fed with the same readings
-    (`delta_estimator`; 0 while it probes); ``anchor``: P̂ - p_k, the vehicle's running estimate
+    (the relaxed Broyden update on the destination's objective elements; 0 while it probes); ``anchor``: P̂ - p_k, the vehicle's running estimate
     P̂ of the destination in its own DR frame minus its DR position p_k (`DestinationTrack`, fed
     only where the field is regular); where the track did not accept Δ_k (``trusted`` False),
     ``delta`` repeats the anchor, so an anomaly's Δ never reaches the network. Both are clipped
@@ -125,8 +123,7 @@ class FeatureBuilder:
     finite; otherwise the destination's signature is used until a reading arrives).
     """
 
-    def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I"),
-                 delta_estimator=None):
+    def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I")):
         unknown = [g for g in groups if g not in FEATURE_GROUPS]
         if unknown:
             raise ValueError(f"unknown feature groups {unknown}")
@@ -143,8 +140,7 @@ class FeatureBuilder:
         self.last = self.sd
         self.estimator = None
         if {"delta", "anchor", "grad"} & set(self.groups):
-            self.estimator = delta_estimator or GradientHeadingEstimator(destination.components, 2, 20.0, "broyden",
-                                                                         damping=0.25)
+            self.estimator = GradientHeadingEstimator(destination.components, 2, 20.0, "broyden", damping=0.25)
             self.estimator.reset(destination)
             self.track = DestinationTrack()
         self.regular = True  # the last gradient was a main field's (`REGULAR_GRADIENT_NT_KM`)
@@ -404,9 +400,7 @@ class SurveyNavigator(Navigator):
 
 
 def _segment_hits(box, a, b, n=64) -> bool:
-    lat = np.linspace(a[0], b[0], n)
-    lon = np.linspace(a[1], b[1], n)
-    return bool(np.any((lat >= box.lat_min) & (lat <= box.lat_max) & (lon >= box.lon_min) & (lon <= box.lon_max)))
+    return bool(np.any(box.contains(np.linspace(a[0], b[0], n), np.linspace(a[1], b[1], n))))
 
 
 def _geod():

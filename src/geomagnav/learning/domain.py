@@ -50,8 +50,7 @@ def domain_warnings(meta, spec, name: str = "the model") -> list[str]:
             out.append(f"{where} ({lat:g}, {lon:g}) is outside {name}'s training region "
                        f"lat {region.lat_min:g}..{region.lat_max:g}, lon {region.lon_min:g}..{region.lon_max:g}")
         for box in (Box.model_validate(b) for b in d.get("exclude", ())):
-            if box.lat_min < lat < box.lat_max and box.contains(lat, lon) and lon % 360 not in (
-                    box.lon_min % 360, box.lon_max % 360):  # inside, not on its edge
+            if box.contains(lat, lon, interior=True):
                 out.append(f"{where} ({lat:g}, {lon:g}) is inside a box {name} was not trained in "
                            f"(lat {box.lat_min:g}..{box.lat_max:g}, lon {box.lon_min:g}..{box.lon_max:g})")
     lo, hi = d["leg_km"]
