@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import signal
 import subprocess
@@ -22,15 +23,41 @@ import pytest
 from geomagnav.core.errors import ModelFileError
 from geomagnav.learning.io import default_model_dir, load_model, model_files
 
-
 SCRIPT = Path(sys.executable).parent / "geomagnav"
 TINY = "epochs = 2\ncalibration_legs = 2\n[data]\nn_missions = 12\nmax_steps = 60\n"
 
 
+_STARTED: list[subprocess.Popen] = []  # the commands the running test started
+
+
+@pytest.fixture(autouse=True)
+def _no_command_outlives_its_test():
+    """A test that fails part-way (a timeout) must not leave ``geomagnav train`` running, where it
+    would slow every later test: what the test started and is still running is killed, with its
+    process group when it has its own."""
+    yield
+    while _STARTED:
+        proc = _STARTED.pop()
+        if proc.poll() is None:
+            try:
+                if os.getpgid(proc.pid) == proc.pid:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                else:
+                    proc.kill()
+            except ProcessLookupError:
+                pass
+            proc.wait()
+
+
+def _popen(args: list[str], **popen) -> subprocess.Popen:
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, **popen)
+    _STARTED.append(proc)
+    return proc
+
+
 def _train(config: Path, out: Path, *options: str, **popen) -> subprocess.Popen:
-    return subprocess.Popen([str(SCRIPT), "train", "--config", str(config), "--out", str(out),
-                             "--no-ablation", "--json", *options], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            **popen)
+    return _popen([str(SCRIPT), "train", "--config", str(config), "--out", str(out),
+                   "--no-ablation", "--json", *options], **popen)
 
 
 def _files(directory: Path) -> tuple[bytes, bytes]:
@@ -68,8 +95,6 @@ def test_killed_training_is_never_read_as_complete_and_a_rerun_equals_an_uninter
 @pytest.mark.parametrize("target", ["group", "parent"])
 def test_ctrl_c_during_the_survey_stops_training_and_its_workers(tmp_path, target):
     """SIGINT to the process group (Ctrl-C in a terminal) or to the command alone (kill -INT)."""
-    import os
-
     config = tmp_path / "many.toml"
     config.write_text("[data]\nn_missions = 3000\n")  # a survey of many seconds
     proc = _train(config, tmp_path / "m", "--workers", "2", start_new_session=True)
@@ -103,13 +128,10 @@ def _live_processes(group: int) -> list[int]:
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 @pytest.mark.parametrize("target", ["group", "parent"])
 def test_ctrl_c_while_the_networks_train_side_by_side_stops_every_worker(tmp_path, target):
-    import os
-
     config = tmp_path / "long.toml"
     config.write_text("epochs = 400\ncalibration_legs = 2\n[data]\nn_missions = 40\nmax_steps = 60\n")
-    proc = subprocess.Popen([str(SCRIPT), "train", "--config", str(config), "--out", str(tmp_path / "m"),
-                             "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
+    proc = _popen([str(SCRIPT), "train", "--config", str(config), "--out", str(tmp_path / "m"),
+                   "--workers", "2"], start_new_session=True)
     time.sleep(8.0)  # the survey takes < 1 s; the two workers are training by now
     assert len(_live_processes(proc.pid)) >= 3  # the command and its two training workers
     if target == "group":
