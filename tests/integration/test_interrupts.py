@@ -65,7 +65,7 @@ def _files(directory: Path) -> tuple[bytes, bytes]:
     return weights.read_bytes(), sidecar.read_bytes()
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # four train commands, two of them killed: 16 s
 def test_killed_training_is_never_read_as_complete_and_a_rerun_equals_an_uninterrupted_one(tmp_path):
     config = tmp_path / "tiny.toml"
     config.write_text(TINY)

@@ -31,7 +31,7 @@ def small_model(tmp_path_factory):
     return out
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # a small reproduction, then its resume: 39 s, and 10 s to train the small model
 def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_model, check_report_in_chromium):
     out = tmp_path / "results"
     first = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,

@@ -46,7 +46,7 @@ if __name__ == "__main__":  # spawn-safe: worker processes re-import this file
 """
 
 
-@pytest.mark.parametrize("backend", ["serial", "processes"])
+@pytest.mark.parametrize("backend", ["serial", pytest.param("processes", marks=pytest.mark.slow)])  # 10 s
 def test_kill_and_resume_equals_uninterrupted(tmp_path, backend, fake_runner):
     env = dict(os.environ)  # with PYTHONPATH from fake_runner
     script = tmp_path / "sweep.py"

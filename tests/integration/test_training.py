@@ -12,6 +12,7 @@ from geomagnav.cli import app
 from geomagnav.learning.io import load_model
 
 
+@pytest.mark.slow  # the shipped model's whole survey: 11 s
 def test_shipped_model_was_trained_on_this_codes_data():
     from geomagnav.sim.scenario import load_scenario
     from geomagnav.learning.config import TrainingConfig
@@ -25,6 +26,7 @@ def test_shipped_model_was_trained_on_this_codes_data():
     assert data_hash(legs) == meta.data_hash
 
 
+@pytest.mark.slow  # four trainings, two in worker processes: 11 s
 def test_networks_trained_side_by_side_equal_those_trained_one_after_the_other(tmp_path, tiny_config, base_spec):
     from geomagnav.learning.io import model_files
     from geomagnav.learning.training import train_and_save
