@@ -50,6 +50,14 @@ def _assert_clean(result, args) -> None:
         assert len(lines) == 1 and lines[0].startswith("error: "), (args, result.stderr)
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _in_a_scratch_directory(tmp_path_factory):
+    """Fuzzed ``--out`` values are relative paths: create them in a scratch directory, not the checkout."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(tmp_path_factory.mktemp("cwd"))
+        yield
+
+
 @pytest.fixture(scope="module")
 def bad_files(tmp_path_factory) -> dict[str, list[str]]:
     """Files every loader must reject, by command."""
