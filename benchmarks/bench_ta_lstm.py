@@ -2,11 +2,13 @@
 
 Run: .venv/bin/python benchmarks/bench_ta_lstm.py [--skip-training] [--steps N]
 
-Budgets: `geomagnav train` with the default config (the paper's hyper-parameters; both networks,
-survey data included) <= 120 s on this 2-core machine, <= 60 s for each network; the network adds <= 2 ms per
-navigation step (attention-dr step minus gradient-2d step on paper-clean, and the bare traced
-forward pass). One training batch (20 windows: forward, autograd backward, Adam step) is timed for
-each network. The machine may be shared: the load average is printed beside the timings.
+Budgets: `geomagnav train` with the geomagnav preset (the paper's hyper-parameters, compiled fit; both
+networks, survey data included) <= 120 s on this 2-core machine, <= 60 s for each network; the network
+adds <= 2 ms per navigation step (attention-dr step minus gradient-2d step on paper-clean, and the bare
+traced forward pass). One training batch (20 windows: forward, autograd backward, Adam step) is timed
+for each network, eager and compiled side by side (the compiled build is made, or read from its cache,
+before timing; the seconds that took are printed). The machine may be shared: the load average is
+printed beside the timings.
 """
 
 from __future__ import annotations
@@ -23,10 +25,10 @@ def bench_training() -> dict:
     """Wall seconds of `train_and_save` with the default config and the ablation, as `geomagnav
     train` runs it: the whole command, and each network's survey, fit and calibration."""
     from geomagnav.sim.scenario import load_scenario
-    from geomagnav.learning.config import TrainingConfig
+    from geomagnav.learning.config import load_training_config
     from geomagnav.learning.training import train_and_save
 
-    cfg = TrainingConfig()
+    cfg = load_training_config(preset="geomagnav")
     spec = load_scenario(cfg.data.base_scenario).spec
     with tempfile.TemporaryDirectory() as directory:
         t0 = time.perf_counter()
@@ -40,25 +42,33 @@ def bench_training() -> dict:
 
 def bench_batch(n: int) -> dict:
     """ms per training step on one batch of 20 windows (eq 32 forward, autograd backward, fused
-    Adam step), with and without attention."""
+    Adam step), with and without attention, eager and compiled as the fit compiles it."""
     import torch
 
+    from geomagnav.learning.config import TrainingConfig
     from geomagnav.learning.ta_lstm import TALSTM, masked_mse
+    from geomagnav.learning.training import _fit_forward, compile_unavailable
 
     x, y, target = torch.randn(20, 20, 6), torch.randn(20, 20, 2), torch.randn(20, 20, 2)
     mask = torch.rand(20, 20) > 0.1
-    steps = {}
-    for key, attention in (("batch_ms", True), ("batch_no_attention_ms", False)):
-        torch.manual_seed(0)
-        model = TALSTM(6, 20, 20, attention=attention)
-        opt = torch.optim.Adam(model.parameters(), lr=0.005, fused=True)
+    steps, builds = {}, {}
+    variants = [("", False)] + ([] if compile_unavailable() else [("_compiled", True)])
+    for suffix, compiled in variants:
+        for key, attention in ((f"batch{suffix}_ms", True), (f"batch_no_attention{suffix}_ms", False)):
+            torch.manual_seed(0)
+            model = TALSTM(6, 20, 20, attention=attention)
+            forward = _fit_forward(model, TrainingConfig(attention=attention, compile=compiled))
+            opt = torch.optim.Adam(model.parameters(), lr=0.005, fused=True)
 
-        def step(model=model, opt=opt):
-            opt.zero_grad()
-            masked_mse(model(x, y).unit, target, mask).backward()
-            opt.step()
+            def step(forward=forward, opt=opt):
+                opt.zero_grad()
+                masked_mse(forward(x, y), target, mask).backward()
+                opt.step()
 
-        steps[key] = step
+            t0 = time.perf_counter()
+            step()
+            builds[key.replace("_ms", "_first_step_s")] = time.perf_counter() - t0
+            steps[key] = step
     best = dict.fromkeys(steps, np.inf)
     for _ in range(3):  # interleaved, best of three
         for key, step in steps.items():
@@ -68,7 +78,7 @@ def bench_batch(n: int) -> dict:
             for _ in range(n):
                 step()
             best[key] = min(best[key], (time.perf_counter() - t0) / n * 1e3)
-    return best
+    return {**best, **builds}
 
 
 def bench_forward(n: int) -> dict:

@@ -25,7 +25,7 @@ def small_model(tmp_path_factory):
     cfg = TrainingConfig(epochs=2, calibration_legs=3, data=DataConfig(n_missions=20))
     train_and_save(cfg, load_scenario("paper-clean").spec, out, progress=False)
     paper = load_training_config(preset="paper")
-    paper = paper.model_copy(update={"epochs": 2, "calibration_legs": 3,
+    paper = paper.model_copy(update={"epochs": 2, "calibration_legs": 3, "compile": False,
                                      "data": paper.data.model_copy(update={"n_missions": 20})})
     train_and_save(paper, load_scenario("paper-clean").spec, out, ablation=False, progress=False, stem="model-paper")
     return out

@@ -135,6 +135,10 @@ class TrainingConfig(_Strict):
                                  "network (eq 23, 29); off, they are zero vectors, so a network trained on survey "
                                  "headings near the truth cannot learn to repeat its own course")
     threads: int = Field(default=1, ge=1)
+    compile: bool = Field(default=False, description="fit with torch.compile (inductor; needs a C++ compiler): "
+                          "the same weights on every run, about twice as fast once its build is cached "
+                          "(TORCHINDUCTOR_CACHE_DIR, default ~/.cache/geomagnav/torchinductor), but not bitwise "
+                          "the weights of an eager fit")
     calibration_one_sided: bool = True
     calibration_legs: int = Field(default=20, ge=1, description="legs flown to fit eq 33-34")
     calibration_routes: Literal["validation", "region"] = Field(  # of the network; hold-course: validation
@@ -169,16 +173,15 @@ def training_presets() -> tuple[str, ...]:
 
 
 def load_training_config(path: str | Path | None = None, preset: str | None = None) -> TrainingConfig:
-    """Read a training TOML file or a shipped ``preset`` (both None → the defaults, which the
-    ``geomagnav`` preset writes out). Bad files and unknown presets raise ConfigError."""
+    """Read a training TOML file or a shipped ``preset`` (both None → the ``geomagnav`` preset: the
+    defaults, compiled). Bad files and unknown presets raise ConfigError."""
     if path is not None and preset is not None:
         raise ConfigError("give a training config file or a preset, not both")
     if preset is not None:
         if preset not in training_presets():
             raise ConfigError(f"unknown training preset {preset!r}; available: {', '.join(training_presets())}")
         path = PRESETS_DIR / f"{preset}.toml"
-    if path is None:
-        return TrainingConfig()
+    path = path or PRESETS_DIR / "geomagnav.toml"
     raw = read_toml(path, "training config")
     try:
         return validate_file_table(TrainingConfig, raw)

@@ -10,6 +10,8 @@ drop → error model N(μ, σ²) of eq 33-34 fitted on the validation missions �
 from __future__ import annotations
 
 import math
+import os
+import sysconfig
 import time
 import warnings
 from collections.abc import Callable
@@ -31,7 +33,7 @@ from geomagnav.navigators.gradient import GradientHeadingEstimator
 from geomagnav.sim.mission import MissionSpec, mission_generators, run_mission
 from geomagnav.sim.observation import Destination
 
-__all__ = ["TrainResult", "generate_legs", "train", "set_determinism", "fit_calibrations",
+__all__ = ["CompileWarning", "TrainResult", "generate_legs", "train", "set_determinism", "fit_calibrations",
            "network_configs", "train_and_save"]
 
 
@@ -61,6 +63,74 @@ def set_determinism(seed: int, threads: int) -> None:
     torch.manual_seed(seed)
     torch.use_deterministic_algorithms(True)
     torch.set_num_threads(threads)
+
+
+def inductor_cache_dir() -> str:
+    """Where torch.compile's build of the network is cached: TORCHINDUCTOR_CACHE_DIR, else
+    $XDG_CACHE_HOME/geomagnav/torchinductor (~/.cache/... by default)."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.environ.get("TORCHINDUCTOR_CACHE_DIR") or os.path.join(base, "geomagnav", "torchinductor")
+
+
+def _import_inductor():
+    """Import torch's inductor, whose import of torch.utils.mkldnn warns of a torch-internal deprecation."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        import torch._inductor.compile_fx  # noqa: F401
+        from torch._inductor import cpp_builder
+    return cpp_builder
+
+
+def compile_unavailable() -> str | None:
+    """Why torch.compile cannot build the network here (no C++ compiler, no Python headers), or None."""
+    get_cpp_compiler = _import_inductor().get_cpp_compiler
+    try:
+        get_cpp_compiler()
+    except Exception as exc:  # inductor raises its own types for a missing or broken compiler
+        return f"no C++ compiler for torch.compile ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
+    if not os.path.isfile(os.path.join(sysconfig.get_paths()["include"], "Python.h")):
+        return "torch.compile needs the Python headers (Python.h), which are not installed"
+    return None
+
+
+class CompileWarning(UserWarning):
+    """``compile = true`` but torch.compile cannot build here: the fit runs eagerly."""
+
+
+def usable_config(cfg: TrainingConfig) -> TrainingConfig:
+    """``cfg``, or with ``compile = false`` (and a CompileWarning) where torch.compile cannot build,
+    so the sidecar's config says how the weights were fitted."""
+    reason = compile_unavailable() if cfg.compile else None
+    if reason is None:
+        return cfg
+    warnings.warn(f"{reason}; fitting without it (compile = false; slower, other weights than a compiled fit)",
+                  CompileWarning, stacklevel=2)
+    return cfg.model_copy(update={"compile": False})
+
+
+def _fit_forward(model, cfg: TrainingConfig) -> Callable:
+    """The forward the fit differentiates: (x, y) → the (B, T, 2) output of eq 31, compiled by
+    inductor with ``cfg.compile`` (one static-shape graph: every batch has ``cfg.batch_size`` rows)."""
+    import torch
+
+    def forward(x, y):
+        return model(x, y).unit
+
+    if not cfg.compile:
+        return forward
+    os.environ["TORCHINDUCTOR_CACHE_DIR"] = inductor_cache_dir()
+    _import_inductor()
+    return torch.compile(forward, dynamic=False)
+
+
+def _padded(idx, size: int):
+    """Batch indices ``idx`` padded to ``size`` rows by repeating the first (their mask is cleared),
+    so a compiled forward sees one shape; returns (indices, rows that count)."""
+    import torch
+
+    keep = torch.zeros(size, dtype=torch.bool)
+    keep[: len(idx)] = True
+    return torch.cat((idx, idx[:1].expand(size - len(idx)))), keep
 
 
 def anomaly_free(spec: MissionSpec) -> MissionSpec:
@@ -282,6 +352,7 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit, masked_mse
 
     t0 = time.perf_counter()
+    cfg = usable_config(cfg)
     set_determinism(cfg.seed, cfg.threads)
     if legs is None:
         legs = generate_legs(cfg, base_spec, progress, workers)
@@ -311,6 +382,7 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     X, Yu, tgt, mask = tensors(w_fit)
 
     model = TALSTM(X.shape[-1], T, cfg.hidden, attention=cfg.attention)
+    forward = _fit_forward(model, cfg)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, fused=True)
     sched = torch.optim.lr_scheduler.StepLR(opt, step_size=cfg.lr_drop_period, gamma=cfg.lr_drop_factor)
     gen = torch.Generator().manual_seed(cfg.seed)
@@ -325,11 +397,16 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
         total = 0.0
         for i in range(0, len(X), cfg.batch_size):
             idx = perm[i : i + cfg.batch_size]
+            n = len(idx)
+            m = mask[idx]
+            if cfg.compile and n < cfg.batch_size:
+                idx, keep = _padded(idx, cfg.batch_size)
+                m = mask[idx] & keep.unsqueeze(1)
             opt.zero_grad()
-            loss = masked_mse(model(X[idx], Yu[idx]).unit, tgt[idx], mask[idx])  # eq 32
+            loss = masked_mse(forward(X[idx], Yu[idx]), tgt[idx], m)  # eq 32
             loss.backward()
             opt.step()
-            total += loss.item() * len(idx)
+            total += loss.item() * n
         sched.step()
         model.eval()
         val_loss, val_deg, _, _ = _evaluate(model, cfg, norm(w_val), w_val)
@@ -393,6 +470,7 @@ def train_and_save(cfg: TrainingConfig, base_spec: MissionSpec, out, ablation: b
     timings count the shared survey legs.
     """
     t0 = time.perf_counter()
+    cfg = usable_config(cfg)
     legs = generate_legs(cfg, base_spec, progress, workers)
     t_data = time.perf_counter() - t0
     configs = network_configs(cfg, ablation, stem)

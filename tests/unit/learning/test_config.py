@@ -23,7 +23,7 @@ def test_config_defaults_are_the_papers_and_bad_files_raise(tmp_path):
     c = TrainingConfig()
     assert (c.window, c.epochs, c.hidden, c.batch_size, c.learning_rate, c.lr_drop_factor) == (20, 50, 20, 20, 0.005, 0.9)
     assert (c.train_ratio, c.validation_share) == (0.7, 0.2)
-    assert load_training_config(None) == c
+    assert load_training_config(None) == c.model_copy(update={"compile": True}) == load_training_config(preset="geomagnav")
     p = tmp_path / "t.toml"
     p.write_text("epochs = 3\n[data]\nn_missions = 40\n")
     assert load_training_config(p).epochs == 3 and load_training_config(p).data.n_missions == 40
@@ -60,7 +60,7 @@ def test_calibration_routes_are_validated(tmp_path):
 
 def test_the_geomagnav_preset_writes_out_the_defaults_and_the_paper_preset_is_eq_18_22():
     assert set(training_presets()) >= {"geomagnav", "paper"}
-    assert load_training_config(preset="geomagnav") == TrainingConfig()
+    assert load_training_config(preset="geomagnav") == TrainingConfig(compile=True)
     paper = load_training_config(preset="paper")
     assert paper.data.features == ("dr", "sig") and paper.data.signature == ("D", "I")  # eq 18-20
     assert paper.target == "heading" and paper.heading_inputs and not paper.data.pad  # eq 21-22

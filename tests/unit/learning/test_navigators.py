@@ -95,15 +95,15 @@ def test_bad_params_and_model_path(tmp_path):
 
 def test_paper_clean_bounds_at_the_default_seed():
     r = _run("attention-dr")
-    assert r.reached and r.steps <= 85 and r.distance_km <= 381.0  # Table 1 (85 steps, 380.721 km)
-    assert r.deviation <= 0.02  # a straight approach stops at the edge of F <= ε (the oracle: 0.0166)
+    assert r.reached and r.steps <= 85  # Table 1: 85 steps
+    assert r.deviation <= 0.0131  # Table 1 (a straight approach stops at the edge of F <= ε; the oracle: 0.0166)
 
 
-@pytest.mark.xfail(strict=True, reason="a straight approach enters F <= ε about 5.2-6.3 km out; Table 1's 0.0131 "
-                   "(4.9 km) needs a path that bends in, which costs 2 steps here (approach = 'bend': 0.0046, "
-                   "384.5 km; docs/results.md, 'The final approach')")
-def test_paper_clean_deviation_bound():
-    assert _run("attention-dr").deviation <= 0.0131
+@pytest.mark.xfail(strict=True, reason="384.5 km at seed 0 (seeds 0-9: 383.8 ± 2.5 km, the oracle 371.5): the probes "
+                   "and the padded first window cost about 10 km over the straight 377.6 km (docs/results.md, "
+                   "'Paper scenarios')")
+def test_paper_clean_distance_bound():
+    assert _run("attention-dr").distance_km <= 381.0  # Table 1: 380.721 km
 
 
 def test_bend_heading_geometry():
@@ -121,7 +121,7 @@ def test_bend_heading_geometry():
 def test_bent_approach_stops_closer_at_a_cost_in_distance():
     straight, bent = _run("attention-dr"), _run("attention-dr", approach="bend")
     assert bent.reached and bent.deviation < 0.5 * straight.deviation
-    assert straight.distance_km < bent.distance_km < straight.distance_km + 10.0
+    assert straight.distance_km < bent.distance_km < straight.distance_km + 15.0  # three 5 km moves at most
     t = bent.trajectory
     flagged = np.isfinite(t["diag_bend"])
     assert flagged.any() and not flagged[-3:].any()  # bent on the way in, straight at the end
@@ -134,7 +134,7 @@ def test_gate_drops_inside_the_anomaly():
     inside = (t["lat"] >= 20.0) & (t["lat"] <= 23.0) & (t["lon"] >= 133.5) & (t["lon"] <= 135.5) & np.isfinite(eta)
     assert inside.sum() > 10 and np.min(eta[inside]) < 0.1
     clean = _run("attention-dr").trajectory["diag_eta"]
-    assert np.nanmin(clean) > 0.5
+    assert np.nanmin(clean[20:]) > 0.5  # from the first window without padding (T = 20) on
 
 
 def test_dropouts_do_not_break_the_loop():

@@ -69,3 +69,64 @@ def test_hold_course_calibration_flies_its_own_legs(tiny_config, base_spec, tiny
     net_b, hold_b = fit_calibrations(r.model, r.meta, spec, legs[:1], [1, 2], hold_legs_ab=legs[1:], **kw)
     assert net_a == net_b  # the network's gate is fitted on legs_ab alone
     assert hold_b.n != hold_a.n  # the hold-course gate on its own legs
+
+
+def test_a_padded_batch_has_the_loss_and_gradients_of_the_unpadded_one():
+    from geomagnav.learning.ta_lstm import TALSTM, masked_mse
+    from geomagnav.learning.training import _padded
+
+    torch.manual_seed(0)
+    model = TALSTM(3, window=4, hidden=5)
+    x, y, t = torch.randn(7, 4, 3), torch.randn(7, 4, 2), torch.randn(7, 4, 2)
+    mask = torch.rand(7, 4) > 0.2
+    idx = torch.tensor([5, 1, 2])
+
+    def loss_and_grads(i, m):
+        model.zero_grad()
+        loss = masked_mse(model(x[i], y[i]).unit, t[i], m)
+        loss.backward()
+        return loss.detach(), [p.grad.clone() for p in model.parameters()]
+
+    plain = loss_and_grads(idx, mask[idx])
+    padded_idx, keep = _padded(idx, 6)
+    assert padded_idx.tolist() == [5, 1, 2, 5, 5, 5] and keep.tolist() == [True] * 3 + [False] * 3
+    padded = loss_and_grads(padded_idx, mask[padded_idx] & keep.unsqueeze(1))
+    torch.testing.assert_close(padded[0], plain[0])
+    for a, b in zip(padded[1], plain[1]):
+        torch.testing.assert_close(a, b)
+
+
+def test_compile_falls_back_to_eager_with_a_warning_where_it_cannot_build(tiny_config, monkeypatch):
+    from geomagnav.learning import training
+
+    cfg = tiny_config.model_copy(update={"compile": True})
+    monkeypatch.setattr(training, "compile_unavailable", lambda: "no C++ compiler for torch.compile (none found)")
+    with pytest.warns(training.CompileWarning, match="no C.. compiler .* fitting without it"):
+        assert training.usable_config(cfg) == tiny_config
+    monkeypatch.setattr(training, "compile_unavailable", lambda: None)
+    assert training.usable_config(cfg) is cfg
+
+
+def test_the_inductor_cache_is_under_the_users_cache_unless_set(monkeypatch, tmp_path):
+    from geomagnav.learning.training import inductor_cache_dir
+
+    monkeypatch.delenv("TORCHINDUCTOR_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert inductor_cache_dir() == str(tmp_path / "geomagnav" / "torchinductor")
+    monkeypatch.setenv("TORCHINDUCTOR_CACHE_DIR", "/elsewhere")
+    assert inductor_cache_dir() == "/elsewhere"
+
+
+@pytest.mark.slow  # one inductor build of a tiny network (about 20 s uncached)
+def test_a_compiled_fit_is_seeded_and_learns(tiny_config, base_spec, tiny_legs):
+    from geomagnav.learning.training import compile_unavailable
+
+    if compile_unavailable():
+        pytest.skip(compile_unavailable())
+    cfg = tiny_config.model_copy(update={"compile": True, "window": 4, "hidden": 4, "epochs": 3})
+    a = train(cfg, base_spec, progress=False, legs=list(tiny_legs))
+    b = train(cfg, base_spec, progress=False, legs=list(tiny_legs))
+    assert a.meta.config.compile and a.history == b.history
+    for k, v in a.model.state_dict().items():
+        assert torch.equal(v, b.model.state_dict()[k]), k
+    assert a.history[-1]["train_loss"] < a.history[0]["train_loss"]
