@@ -12,12 +12,12 @@ __all__ = ["train_rl_command"]
 
 def train_rl_command(
     out: Annotated[Path, typer.Option("--out", help="directory for the policy files (created)")],
-    algo: Annotated[Optional[str], typer.Option("--algo", help="td3-gradient or ppo-lstm (default: the config's)")] = None,
+    algo: Annotated[Optional[str], typer.Option("--algo", help="td3-gradient, ppo-lstm or distilled (default: the config's)")] = None,
     config: Annotated[Optional[Path], typer.Option("--config", help="training TOML (geomagnav.learning.rl.RLTrainingConfig)")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="continue from OUT/checkpoints")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="print a JSON summary")] = False,
 ) -> None:
-    """Train a td3-gradient or ppo-lstm policy (seeded, resumable) and save it as safetensors + JSON."""
+    """Train a td3-gradient, ppo-lstm or distilled policy (seeded, resumable) and save it as safetensors + JSON."""
     import json
 
     from geomagnav.core.errors import ConfigError

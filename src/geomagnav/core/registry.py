@@ -45,6 +45,7 @@ BUILTIN: dict[str, str] = {
     "mle-gate": "geomagnav.learning.navigators:MLEGate",
     "inclination-only": "geomagnav.navigators.inclination:InclinationOnly",
     "td3-gradient": "geomagnav.learning.rl_navigators:TD3Gradient",
+    "distilled": "geomagnav.learning.rl_navigators:Distilled",
     "ppo-lstm": "geomagnav.learning.rl_navigators:PPOLSTM",
 }
 

@@ -30,7 +30,8 @@ COLORS = {"attention-dr": "#d62728", "attention-dr-paper": "#f4a582", "evolution
           "gradient-2d": "#1f77b4",
           "broyden": "#9467bd", "signature": "#8c564b", "mpc": "#e377c2", "oracle": "#7f7f7f",
           "ta-lstm-only": "#ff7f0e", "lstm-no-attention": "#bcbd22", "mle-gate": "#17becf",
-          "inclination-only": "#393b79", "td3-gradient": "#637939", "ppo-lstm": "#843c39"}
+          "inclination-only": "#393b79", "td3-gradient": "#637939", "ppo-lstm": "#843c39",
+          "distilled": "#8c6d31"}
 COMPONENT_LABELS = {"Bx": "$B_X$", "By": "$B_Y$", "Bz": "$B_Z$", "D": "$D$", "I": "$I$",
                     "F": "$F$", "H": "$H$"}
 Trajectory = Mapping[str, Any]

@@ -42,7 +42,7 @@ from geomagnav.experiments.tables import (MULTI_METRICS, NONNEGATIVE, TABLE_TITL
 
 PAPER_METHODS = ("attention-dr-paper", "attention-dr", "evolutionary", "gradient-2d")
 EXTRA_METHODS = ("broyden", "mpc", "signature", "oracle", "ta-lstm-only", "lstm-no-attention",
-                 "mle-gate", "inclination-only", "td3-gradient", "ppo-lstm")
+                 "mle-gate", "inclination-only", "td3-gradient", "ppo-lstm", "distilled")
 STATS_METHODS = ("attention-dr-paper", "attention-dr", "gradient-2d")
 MULTI_FIGURE_METHODS = ("attention-dr", "gradient-2d", "broyden")
 LEARNED = ("attention-dr", "attention-dr-paper", "ta-lstm-only", "lstm-no-attention", "mle-gate")

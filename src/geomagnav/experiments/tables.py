@@ -34,7 +34,8 @@ DISPLAY_NAMES = {"attention-dr": "Attention-DR (geomagnav)", "attention-dr-paper
                  "mpc": "MPC", "signature": "Signature", "oracle": "Oracle (truth)",
                  "ta-lstm-only": "TA-LSTM only", "lstm-no-attention": "LSTM without attention",
                  "mle-gate": "MLE gate", "inclination-only": "Inclination only",
-                 "td3-gradient": "TD3 (gradient)", "ppo-lstm": "PPO-LSTM"}
+                 "td3-gradient": "TD3 (gradient)", "ppo-lstm": "PPO-LSTM",
+                 "distilled": "Distilled (TD3 teachers)"}
 PAPER_NAMES = DISPLAY_NAMES  # the former name of the mapping
 PUBLISHED_NAMES = {"attention-dr": "Attention-DR"}  # the paper's own rows
 

@@ -16,7 +16,15 @@ what is not printed in their abstracts is our choice, documented here and in doc
   change from the last heading (``action = "turn"``). Hyper-parameters: SB3's PPO defaults (lr 3e-4,
   γ 0.99, GAE λ 0.95, clip 0.2, 10 epochs) with 64 LSTM units and a (64,) head.
 
-Both train on random one-leg missions (`geomagnav.env.missions.RandomMissions`), on 2 processes
+- ``distilled`` (Bai et al. 2025, arXiv 2502.05069): multi-teacher policy distillation. One
+  td3-gradient teacher is trained per group of regions (``[distill] teachers``, by default three
+  groups of the seven training boxes), then one student with the teachers' actor network and
+  features learns every teacher's deterministic action a_T(s) by regression,
+  min_θ Σ (π_θ(s) − a_T(s))², on the states s of rollouts in the teacher's regions: the teachers'
+  own first, then the student's (DAgger, Ross et al. 2011: the region's teacher labels the states
+  the student reaches), ``rounds`` times, all rollouts kept.
+
+All train on random one-leg missions (`geomagnav.env.missions.RandomMissions`), on 2 processes
 (SB3 ``SubprocVecEnv``), each with one torch thread; a run is seeded (``seed``) and the policy file
 is a function of the config alone (bitwise: the tests and docs/results.md check it).
 
@@ -41,19 +49,20 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from geomagnav.core.config import StrictModel, read_toml, validation_message
 from geomagnav.core.errors import ConfigError, ModelFileError
 from geomagnav.core.fileio import atomic_write_bytes, package_version
 from geomagnav.learning.io import content_sha256, read_signed_files
 from geomagnav.env.features import EnvConfig
-from geomagnav.env.missions import RandomMissions
+from geomagnav.env.missions import WORLD_BOXES, RandomMissions, RegionBox
 
 __all__ = ["ALGOS", "FORMAT", "TD3Config", "PPOConfig", "RLTrainingConfig", "load_rl_config",
-           "PolicySidecar", "Policy", "save_policy", "load_policy", "default_policy_dir", "train_rl"]
+           "DistillConfig", "PolicySidecar", "Policy", "save_policy", "load_policy", "default_policy_dir", "train_rl",
+           "train_distilled"]
 
-ALGOS = ("td3-gradient", "ppo-lstm")
+ALGOS = ("td3-gradient", "ppo-lstm", "distilled")
 FORMAT = "geomagnav-rl-policy/1"
 MAX_UNITS = 1024
 
@@ -90,6 +99,30 @@ class PPOConfig(StrictModel):
     net_arch: list[int] = Field(default_factory=lambda: [64], min_length=1, max_length=8)
 
 
+def _teacher_groups() -> list[list[RegionBox]]:
+    """West Pacific (the paper's box, north-west Pacific), Atlantic and Indian, east Pacific."""
+    return [[RegionBox(**WORLD_BOXES[i]) for i in group] for group in ((0, 4), (1, 2, 3), (5, 6))]
+
+
+class DistillConfig(StrictModel):
+    """``[distill]`` (algo ``distilled``): the teachers and the student's regression."""
+
+    teachers: list[list[RegionBox]] = Field(default_factory=_teacher_groups, min_length=1, max_length=16,
+                                            description="the boxes of each teacher's random missions")
+    teacher_timesteps: int = Field(30_000, ge=1, le=100_000_000)
+    rounds: int = Field(4, ge=0, le=100, description="DAgger rounds after the teachers' own rollouts")
+    episodes: int = Field(12, ge=1, le=10_000, description="rollouts per teacher and round")
+    epochs: int = Field(30, ge=1, le=10_000)
+    batch_size: int = Field(256, ge=1)
+    learning_rate: float = Field(1e-3, gt=0.0)
+
+    @model_validator(mode="after")
+    def _groups(self):
+        if any(not group for group in self.teachers):
+            raise ValueError("every teacher needs at least one box")
+        return self
+
+
 def _default_env(algo: str) -> EnvConfig:
     if algo == "ppo-lstm":
         return EnvConfig(elements=("D", "I", "H"), history=1, guide=False, action="turn", max_turn_deg=45.0)
@@ -105,10 +138,10 @@ class RLTrainingConfig(StrictModel):
         [missions]          # geomagnav.env.missions.RandomMissions
         leg_km = [150.0, 500.0]
         [env]               # geomagnav.env.features.EnvConfig (the algorithm's defaults)
-        [td3]               # or [ppo]
+        [td3]               # or [ppo]; distilled: [td3] for its teachers, and [distill]
     """
 
-    algo: Literal["td3-gradient", "ppo-lstm"]
+    algo: Literal["td3-gradient", "ppo-lstm", "distilled"]
     seed: int = Field(0, ge=0, lt=2**31)
     timesteps: int = Field(60_000, ge=1, le=100_000_000)
     n_envs: int = Field(2, ge=1, le=64)
@@ -118,9 +151,14 @@ class RLTrainingConfig(StrictModel):
     env: EnvConfig | None = None
     td3: TD3Config = TD3Config()
     ppo: PPOConfig = PPOConfig()
+    distill: DistillConfig = DistillConfig()
 
     def env_config(self) -> EnvConfig:
         return self.env if self.env is not None else _default_env(self.algo)
+
+    def recorded(self) -> dict[str, Any]:
+        """The config as a policy sidecar records it (``[distill]`` only for ``distilled``)."""
+        return self.model_dump(mode="json", exclude=None if self.algo == "distilled" else {"distill"})
 
 
 def load_rl_config(path: str | Path) -> RLTrainingConfig:
@@ -149,7 +187,7 @@ class PolicySidecar(_Table):
     """The JSON sidecar of a policy file."""
 
     format: Literal["geomagnav-rl-policy/1"]
-    algo: Literal["td3-gradient", "ppo-lstm"]
+    algo: Literal["td3-gradient", "ppo-lstm", "distilled"]
     package_version: str
     architecture: Architecture
     env: dict[str, Any]
@@ -353,6 +391,8 @@ def _checkpoint(model, ckpt_dir: Path, save_buffer: bool) -> None:
 def train_rl(cfg: RLTrainingConfig, out: str | Path, progress: bool = True, resume: bool = False,
              stem: str | None = None) -> RLResult:
     """Train ``cfg.algo`` and write the policy files into ``out`` (see the module docstring)."""
+    if cfg.algo == "distilled":
+        return train_distilled(cfg, out, progress, resume, stem)
     import torch
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
@@ -382,7 +422,7 @@ def train_rl(cfg: RLTrainingConfig, out: str | Path, progress: bool = True, resu
         venv.close()
     seconds = time.perf_counter() - t0
     tensors, arch = export_state(model, cfg.algo)
-    save_policy(out, stem, tensors, arch, cfg.algo, env_cfg, cfg.model_dump(mode="json"),
+    save_policy(out, stem, tensors, arch, cfg.algo, env_cfg, cfg.recorded(),
                 {"timesteps": int(model.num_timesteps)})
     (out / f"{stem}-training.json").write_text(json.dumps(
         {"seconds": round(seconds, 1), "timesteps": int(model.num_timesteps), "n_envs": cfg.n_envs,
@@ -429,3 +469,107 @@ def _load_checkpoint(cfg: RLTrainingConfig, venv, ckpt_dir: Path):
     from sb3_contrib import RecurrentPPO
 
     return RecurrentPPO.load(ckpt_dir / "model.zip", env=venv, device="cpu")
+
+
+# -- distillation ----------------------------------------------------------------------------
+def _teacher_config(cfg: RLTrainingConfig, i: int) -> RLTrainingConfig:
+    """The td3-gradient config of teacher ``i``: the distilled config's env and [td3], its own boxes
+    and seed."""
+    d = cfg.distill
+    return cfg.model_copy(update={"algo": "td3-gradient", "seed": cfg.seed + i, "timesteps": d.teacher_timesteps,
+                                  "env": cfg.env_config(),
+                                  "missions": cfg.missions.model_copy(update={"boxes": d.teachers[i]})})
+
+
+def _rollouts(env, act, label, seeds) -> tuple[list[np.ndarray], list[float], int]:
+    """Fly ``act`` (features → action) for one episode per seed; the visited features, the
+    teacher's ``label`` of each, and how many episodes reached."""
+    xs, ys, reached = [], [], 0
+    for seed in seeds:
+        obs, _ = env.reset(seed=int(seed))
+        done = False
+        while not done:
+            xs.append(obs)
+            ys.append(label(obs))
+            obs, _, terminated, truncated, info = env.step(np.array([act(obs)], np.float32))
+            done = terminated or truncated
+        reached += int(env.mission_result().reached)
+    return xs, ys, reached
+
+
+def _fit_student(net, X: np.ndarray, Y: np.ndarray, d: DistillConfig, gen) -> float:
+    """Adam on the mean squared action error; returns the last epoch's mean loss."""
+    import torch
+
+    opt = torch.optim.Adam(net.parameters(), lr=d.learning_rate)
+    x, y = torch.as_tensor(X), torch.as_tensor(Y).reshape(-1, 1)
+    loss_sum = 0.0
+    for _ in range(d.epochs):
+        perm = torch.randperm(len(x), generator=gen)
+        loss_sum = 0.0
+        for i in range(0, len(x), d.batch_size):
+            idx = perm[i : i + d.batch_size]
+            opt.zero_grad()
+            loss = torch.mean((net(x[idx])[0] - y[idx]) ** 2)
+            loss.backward()
+            opt.step()
+            loss_sum += loss.item() * len(idx)
+    return loss_sum / len(x)
+
+
+def train_distilled(cfg: RLTrainingConfig, out: str | Path, progress: bool = True, resume: bool = False,
+                    stem: str | None = None) -> RLResult:
+    """Train the teachers (``OUT/teachers/teacher-N``, each a td3-gradient run, resumable), then
+    distil them into one student (see the module docstring) and write it as ``<stem>.*``."""
+    import torch
+    from tqdm.auto import tqdm
+
+    from geomagnav.env.mapfree import MapFreeEnv
+
+    torch.set_num_threads(1)
+    out = Path(out)
+    stem = stem or cfg.algo
+    d, env_cfg = cfg.distill, cfg.env_config()
+    t0 = time.perf_counter()
+    teachers, teacher_sha = [], {}
+    for i in range(len(d.teachers)):
+        tdir = out / "teachers" / f"teacher-{i}"
+        if not (resume and all(p.exists() for p in policy_files(tdir, "td3-gradient"))):
+            train_rl(_teacher_config(cfg, i), tdir, progress, resume)
+        teachers.append(load_policy(tdir, "td3-gradient"))
+        teacher_sha[f"teacher-{i}"] = teachers[-1].sidecar.sha256
+    envs = [MapFreeEnv(cfg.scenario, env_cfg, _teacher_config(cfg, i).missions) for i in range(len(teachers))]
+    torch.manual_seed(cfg.seed)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    arch = Architecture(kind="mlp-tanh", n_obs=envs[0].encoder.size, hidden=list(cfg.td3.net_arch), activation="relu")
+    student = build_network(arch)
+    seeds = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xD157])).integers(
+        0, 2**31 - 1, (d.rounds + 1, len(teachers), d.episodes))
+    X: list[np.ndarray] = []
+    Y: list[float] = []
+    history = []
+
+    def student_action(obs):
+        with torch.no_grad():
+            return float(student(torch.as_tensor(obs, dtype=torch.float32).reshape(1, -1))[0])
+
+    for r in tqdm(range(d.rounds + 1), desc="distil", disable=not progress):
+        reached = []
+        for i, (teacher, env) in enumerate(zip(teachers, envs)):
+            teacher.reset()
+            xs, ys, n = _rollouts(env, teacher if r == 0 else student_action, teacher, seeds[r, i])
+            X += xs
+            Y += ys
+            reached.append(n)
+        loss = _fit_student(student, np.asarray(X, np.float32), np.asarray(Y, np.float32), d, gen)
+        history.append({"round": r, "flown_by": "teachers" if r == 0 else "student", "reached": reached,
+                        "samples": len(X), "loss": round(loss, 6)})
+    seconds = time.perf_counter() - t0
+    tensors = {k: v.detach().contiguous() for k, v in student.state_dict().items()}
+    save_policy(out, stem, tensors, arch, cfg.algo, env_cfg, cfg.recorded(),
+                {"teachers": teacher_sha, "rounds": history})
+    (out / f"{stem}-training.json").write_text(json.dumps(
+        {"seconds": round(seconds, 1), "timesteps": len(d.teachers) * d.teacher_timesteps, "samples": len(X),
+         "resumed": bool(resume)}, indent=2) + "\n")
+    sha = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in policy_files(out, stem)}
+    return RLResult(out, stem, seconds, len(d.teachers) * d.teacher_timesteps, sha)

@@ -1,4 +1,4 @@
-"""The deep-RL navigators: `td3-gradient` and `ppo-lstm` (beyond the paper).
+"""The deep-RL navigators: `td3-gradient`, `ppo-lstm` and `distilled` (beyond the paper).
 
 Each flies a policy trained by `geomagnav.learning.rl` (``geomagnav train-rl``) in
 `geomagnav.env.MapFreeEnv`: per observation it builds the environment's map-free features
@@ -19,11 +19,11 @@ from geomagnav.learning.rl import cached_policy
 from geomagnav.navigators.base import Navigator, NavigatorParams
 from geomagnav.sim.observation import Command, Destination, Observation
 
-__all__ = ["RLParams", "RLNavigator", "TD3Gradient", "PPOLSTM"]
+__all__ = ["RLParams", "RLNavigator", "TD3Gradient", "PPOLSTM", "Distilled"]
 
 
 class RLParams(NavigatorParams):
-    """``[methods.td3-gradient]`` / ``[methods.ppo-lstm]``: ``policy``, a directory holding
+    """``[methods.td3-gradient]`` / ``[methods.ppo-lstm]`` / ``[methods.distilled]``: ``policy``, a directory holding
     ``<name>.safetensors`` and ``<name>.json`` (None: the shipped policy)."""
 
     policy: str | None = Field(None, description="Directory of the policy files <name>.safetensors and "
@@ -65,3 +65,10 @@ class PPOLSTM(RLNavigator):
 
     name = "ppo-lstm"
     stem = "ppo-lstm"
+
+
+class Distilled(RLNavigator):
+    """One student distilled from regional td3-gradient teachers (Bai et al. 2025; `geomagnav.learning.rl`)."""
+
+    name = "distilled"
+    stem = "distilled"

@@ -25,6 +25,19 @@ TINY = {
 }
 
 
+DISTIL = {"algo": "distilled", "n_envs": 1, "missions": {"leg_km": [20.0, 40.0]},
+          "td3": {"learning_starts": 50, "buffer_size": 1000, "batch_size": 32, "net_arch": [8]},
+          "distill": {"teacher_timesteps": 120, "rounds": 2, "episodes": 2, "epochs": 20,
+                      "teachers": [[{"lat_min": 20.0, "lat_max": 30.0, "lon_min": 130.0, "lon_max": 140.0}],
+                                   [{"lat_min": 30.0, "lat_max": 40.0, "lon_min": -55.0, "lon_max": -40.0}]]}}
+
+
+@pytest.fixture(scope="module")
+def distilled(tmp_path_factory):
+    d = tmp_path_factory.mktemp("distilled")
+    return d, rl.train_rl(rl.RLTrainingConfig.model_validate(DISTIL), d, progress=False)
+
+
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     out = {}
@@ -104,6 +117,44 @@ def test_resume_continues_from_the_checkpoint(trained, tmp_path):
     assert more.timesteps == 160
 
 
+def test_distilled_student_learns_its_teachers_actions(distilled):
+    d, result = distilled
+    policy = rl.load_policy(d, "distilled")
+    side = policy.sidecar
+    assert side.algo == "distilled" and side.architecture.kind == "mlp-tanh" and side.architecture.hidden == [8]
+    assert sorted(side.metrics["teachers"]) == ["teacher-0", "teacher-1"]
+    for i, box in enumerate(DISTIL["distill"]["teachers"]):  # each teacher flew only its own box
+        teacher = rl.load_policy(d / "teachers" / f"teacher-{i}", "td3-gradient").sidecar
+        assert teacher.config["missions"]["boxes"] == box and teacher.config["seed"] == i
+        assert side.metrics["teachers"][f"teacher-{i}"] == teacher.sha256
+    rounds = side.metrics["rounds"]
+    assert [r["flown_by"] for r in rounds] == ["teachers", "student", "student"]
+    assert all(a["samples"] < b["samples"] for a, b in zip(rounds, rounds[1:]))  # DAgger keeps every rollout
+    # the regression fits: its error is well under the spread of the teachers' actions
+    import torch
+
+    from geomagnav.env.mapfree import MapFreeEnv
+
+    cfg = rl.RLTrainingConfig.model_validate(DISTIL)
+    env = MapFreeEnv(cfg.scenario, cfg.env_config(), rl._teacher_config(cfg, 0).missions)
+    teacher = rl.load_policy(d / "teachers" / "teacher-0", "td3-gradient")
+    xs, ys, _ = rl._rollouts(env, teacher, teacher, [7, 8])
+    with torch.no_grad():
+        pred = policy.net(torch.as_tensor(np.asarray(xs, np.float32)))[0].numpy().ravel()
+    assert np.mean((pred - np.asarray(ys)) ** 2) < 0.5 * np.var(ys)
+
+
+@pytest.mark.slow
+def test_distillation_is_bitwise_reproducible_and_resumes_without_retraining_teachers(distilled, tmp_path,
+                                                                                     monkeypatch):
+    _, first = distilled
+    assert rl.train_rl(rl.RLTrainingConfig.model_validate(DISTIL), tmp_path, progress=False).sha256 == first.sha256
+    calls = []
+    monkeypatch.setattr(rl, "train_rl", lambda *a, **k: calls.append(a))
+    again = rl.train_distilled(rl.RLTrainingConfig.model_validate(DISTIL), tmp_path, progress=False, resume=True)
+    assert calls == [] and again.sha256 == first.sha256
+
+
 def test_config_is_strict(tmp_path):
     p = tmp_path / "c.toml"
     p.write_text('algo = "td3-gradient"\n[td3]\nlearnig_rate = 1e-3\n')
@@ -126,7 +177,7 @@ def test_cli_train_rl(tmp_path):
     assert res.exit_code == 2
 
 
-@pytest.mark.parametrize("method", ["td3-gradient", "ppo-lstm", "inclination-only"])
+@pytest.mark.parametrize("method", ["td3-gradient", "ppo-lstm", "distilled", "inclination-only"])
 def test_new_navigators_fly_paper_clean(method):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -140,7 +191,7 @@ def test_new_navigators_fly_paper_clean(method):
 
 
 def test_shipped_policies_match_their_sidecars():
-    for stem in ("td3-gradient", "ppo-lstm"):
+    for stem in ("td3-gradient", "ppo-lstm", "distilled"):
         w, s = rl.policy_files(rl.default_policy_dir(), stem)
         side = rl.PolicySidecar.model_validate_json(s.read_text(), strict=True)
         assert content_sha256(json.loads(s.read_text()), w.read_bytes()) == side.sha256
