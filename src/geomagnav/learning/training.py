@@ -73,7 +73,15 @@ def inductor_cache_dir() -> str:
 
 
 def _import_inductor():
-    """Import torch's inductor, whose import of torch.utils.mkldnn warns of a torch-internal deprecation."""
+    """Import torch's inductor with its build cache at `inductor_cache_dir` (set before the import:
+    inductor fixes its directory when first asked), quieting the torch-internal deprecation warning
+    that its import of torch.utils.mkldnn raises."""
+    if "TORCHINDUCTOR_CACHE_DIR" not in os.environ:
+        try:
+            os.makedirs(inductor_cache_dir(), exist_ok=True)
+            os.environ["TORCHINDUCTOR_CACHE_DIR"] = inductor_cache_dir()
+        except OSError:
+            pass  # an unwritable home: torch's default, under the temporary directory
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
         import torch._inductor.compile_fx  # noqa: F401
@@ -118,7 +126,6 @@ def _fit_forward(model, cfg: TrainingConfig) -> Callable:
 
     if not cfg.compile:
         return forward
-    os.environ["TORCHINDUCTOR_CACHE_DIR"] = inductor_cache_dir()
     _import_inductor()
     return torch.compile(forward, dynamic=False)
 
