@@ -99,9 +99,8 @@ def test_paper_clean_bounds_at_the_default_seed():
     assert r.deviation <= 0.0131  # Table 1 (a straight approach stops at the edge of F <= ε; the oracle: 0.0166)
 
 
-@pytest.mark.xfail(strict=True, reason="384.5 km at seed 0 (seeds 0-9: 383.8 ± 2.5 km, the oracle 371.5): the probes "
-                   "and the padded first window cost about 10 km over the straight 377.6 km (docs/results.md, "
-                   "'Paper scenarios')")
+@pytest.mark.xfail(strict=True, reason="384.5 km at seed 0 (seeds 0-9: 383.8 ± 2.5 km; the oracle 371.5 km); the "
+                   "eager-fitted network before it flew 380.4 km at seed 0 (docs/results.md, 'TA-LSTM')")
 def test_paper_clean_distance_bound():
     assert _run("attention-dr").distance_km <= 381.0  # Table 1: 380.721 km
 
