@@ -117,13 +117,14 @@ def test_the_inductor_cache_is_under_the_users_cache_unless_set(monkeypatch, tmp
     assert inductor_cache_dir() == "/elsewhere"
 
 
-@pytest.mark.slow  # one inductor build of a tiny network (about 20 s uncached)
-def test_a_compiled_fit_is_seeded_and_learns(tiny_config, base_spec, tiny_legs):
+@pytest.mark.slow  # one inductor build of a tiny network, uncached
+def test_a_compiled_fit_is_seeded_and_learns(tiny_config, base_spec, tiny_legs, tmp_path, monkeypatch):
     from geomagnav.learning.training import compile_unavailable
 
+    monkeypatch.setenv("TORCHINDUCTOR_CACHE_DIR", str(tmp_path / "inductor"))  # not the user's cache
     if compile_unavailable():
         pytest.skip(compile_unavailable())
-    cfg = tiny_config.model_copy(update={"compile": True, "window": 4, "hidden": 4, "epochs": 3})
+    cfg = tiny_config.model_copy(update={"compile": True, "window": 2, "hidden": 2, "epochs": 3})
     a = train(cfg, base_spec, progress=False, legs=list(tiny_legs))
     b = train(cfg, base_spec, progress=False, legs=list(tiny_legs))
     assert a.meta.config.compile and a.history == b.history
