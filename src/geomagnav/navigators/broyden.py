@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import math
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from geomagnav.navigators.base import Navigator, NavigatorParams
 from geomagnav.navigators.gradient import GradientHeadingEstimator
 from geomagnav.core.angles import wrap180
-from geomagnav.sim.objective import Objective, element_vector
+from geomagnav.sim.objective import ELEMENT_NAMES, Objective, element_vector
 from geomagnav.sim.observation import Command, Destination, Observation
 
 __all__ = ["BroydenParams", "Broyden", "CourseGate"]
@@ -55,6 +55,16 @@ class BroydenParams(NavigatorParams):
                                        "moves (1: the plain secant update).")
     restart_after: int = Field(5, ge=1, description="Consecutive rises of the measured F after "
                                                     "which J is re-probed and the course restarts.")
+
+    @field_validator("components")
+    @classmethod
+    def _elements(cls, v: tuple[str, ...]) -> tuple[str, ...]:
+        unknown = [c for c in v if c not in ELEMENT_NAMES]
+        if unknown:
+            raise ValueError(f"unknown element(s) {unknown}; known: {list(ELEMENT_NAMES)}")
+        if len(set(v)) < 2 or len(set(v)) != len(v):
+            raise ValueError(f"eq 7 needs two or more different elements, got {list(v)}")
+        return v
 
 
 class CourseGate:

@@ -543,6 +543,8 @@ def _validated_bounds() -> dict[str, str]:
         "field.model": "one of " + ", ".join(f'"{m}"' for m in available_models()),
         "objective.components": ("at least 1, distinct, each one of "
                                  + ", ".join(f'"{c}"' for c in ELEMENT_NAMES)),
+        "methods.broyden.components": ("at least 2, distinct, each one of "
+                                       + ", ".join(f'"{c}"' for c in ELEMENT_NAMES)),
         "sensors.magnetometer_noise_nt": "each >= 0",
         "sensors.blackout[].lat_range": "-90 <= min < max <= 90",
         "sensors.blackout[].lon_range": "-180 <= min < max <= 360",
@@ -680,6 +682,6 @@ def mission_reference(navigators: Sequence[str] | None = None) -> str:
         elif not params.model_fields:
             out.append("No parameters.")
         else:
-            out += _table(model_reference(params, f"methods.{name}"))
+            out += _table(_validated(model_reference(params, f"methods.{name}")))
         first_of.setdefault(params, name)
     return "\n".join(out) + "\n"
