@@ -232,9 +232,8 @@ class BlackoutConfig(_Strict):
     lat_range: tuple[float, float] = Field(description="[min, max] latitude of the box, deg "
                                                        "(inclusive).")
     lon_range: tuple[float, float] = Field(
-        description="[min, max] longitude of the box, deg (inclusive), compared with the vehicle's "
-                    "longitude in [-180, 180) without wrapping: write a box east of 180°E in "
-                    "negative degrees.")
+        description="[min, max] longitude of the box, deg (inclusive), east from min to max, so "
+                    "a box across 180°E is written [170, 190].")
 
     @model_validator(mode="after")
     def _box(self):

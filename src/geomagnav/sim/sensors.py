@@ -34,7 +34,8 @@ def _probability(name: str, value: float) -> float:
 
 @dataclass(frozen=True, slots=True)
 class BlackoutBox:
-    """A lat/lon box (degrees) where the magnetometer returns no reading (all NaN)."""
+    """A lat/lon box (degrees) where the magnetometer returns no reading (all NaN). Longitudes
+    wrap: the box runs east from ``lon_min`` to ``lon_max``, so (170, 190) holds 175°E and 175°W."""
 
     lat_min: float
     lat_max: float
@@ -42,7 +43,8 @@ class BlackoutBox:
     lon_max: float
 
     def contains(self, lat: float, lon: float) -> bool:
-        return self.lat_min <= lat <= self.lat_max and self.lon_min <= lon <= self.lon_max
+        return (self.lat_min <= lat <= self.lat_max
+                and (lon - self.lon_min) % 360.0 <= self.lon_max - self.lon_min)
 
 
 class Magnetometer:

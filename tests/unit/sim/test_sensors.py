@@ -41,6 +41,13 @@ def test_dropouts_blackout_and_outliers():
     assert abs(spikes.measure(TRUE, 0, 0, rng).Bx - TRUE.Bx) > 1.0
 
 
+@pytest.mark.parametrize("lon, inside", [(175.0, True), (-175.0, True), (-170.0, True), (-169.0, False),
+                                         (169.0, False), (0.0, False)])
+def test_a_blackout_box_across_180_degrees_wraps(lon, inside):
+    assert BlackoutBox(-10.0, 10.0, 170.0, 190.0).contains(0.0, lon) is inside
+    assert BlackoutBox(-10.0, 10.0, -10.0, 10.0).contains(0.0, 5.0)
+
+
 def test_same_generator_seed_same_readings():
     mag = Magnetometer(noise_nt=(1.0, 1.0, 1.0), dropout_probability=0.1)
     a = [mag.measure(TRUE, 0, 0, g).Bx for g in [np.random.default_rng(7)] for _ in range(50)]
