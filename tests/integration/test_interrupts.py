@@ -125,6 +125,18 @@ def _live_processes(group: int) -> list[int]:
     return live
 
 
+def _spawned(pids: list[int]) -> list[int]:
+    """Those of ``pids`` started by multiprocessing's spawn (the training workers; the survey's are forked)."""
+    out = []
+    for pid in pids:
+        try:
+            if b"spawn_main" in (Path("/proc") / str(pid) / "cmdline").read_bytes():
+                out.append(pid)
+        except OSError:
+            continue
+    return out
+
+
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 @pytest.mark.parametrize("target", ["group", "parent"])
 def test_ctrl_c_while_the_networks_train_side_by_side_stops_every_worker(tmp_path, target):
@@ -132,8 +144,11 @@ def test_ctrl_c_while_the_networks_train_side_by_side_stops_every_worker(tmp_pat
     config.write_text("epochs = 400\ncalibration_legs = 2\n[data]\nn_missions = 40\nmax_steps = 60\n")
     proc = _popen([str(SCRIPT), "train", "--config", str(config), "--out", str(tmp_path / "m"),
                    "--workers", "2"], start_new_session=True)
-    time.sleep(8.0)  # the survey takes < 1 s; the two workers are training by now
-    assert len(_live_processes(proc.pid)) >= 3  # the command and its two training workers
+    deadline = time.monotonic() + 120.0  # the survey takes < 1 s; then two spawned workers train
+    while len(_spawned(_live_processes(proc.pid))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert len(_spawned(_live_processes(proc.pid))) == 2  # the two training workers are running
+    time.sleep(1.0)  # into their first epochs
     if target == "group":
         os.killpg(proc.pid, signal.SIGINT)
     else:
