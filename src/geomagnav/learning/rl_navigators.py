@@ -27,7 +27,8 @@ class RLParams(NavigatorParams):
     ``<name>.safetensors`` and ``<name>.json`` (None: the shipped policy)."""
 
     policy: str | None = Field(None, description="Directory of the policy files <name>.safetensors and "
-                               "<name>.json (from `geomagnav train-rl`); unset = the shipped policy.")
+                               "<name>.json (from `geomagnav train-rl`; a path, relative to the scenario "
+                               "file); unset = the shipped policy.", json_schema_extra={"path": True})
 
 
 class RLNavigator(Navigator):

@@ -382,6 +382,7 @@ class Scenario:
     def __init__(self, config: ScenarioFile, source: str, base_dir: Path | None, raw: dict[str, Any]):
         self.config = config
         self.source = source
+        self.base_dir = base_dir
         self.raw = raw
         self.notes: list[str] = []  # what the run's output should tell the user (e.g. a default taken)
         c = config
@@ -458,8 +459,19 @@ class Scenario:
         return float(np.min(H))
 
     def method_params(self, method: str) -> dict[str, Any]:
-        """The ``[methods.<method>]`` table (empty when absent)."""
-        return dict(self.config.methods.get(method, {}))
+        """The ``[methods.<method>]`` table (empty when absent). A relative path in a key that the
+        navigator's ``Params`` marks as a path (``json_schema_extra={"path": True}``: the learned
+        navigators' ``model``, the RL navigators' ``policy``) is resolved against the scenario
+        file's directory, as ``[field] anomalies`` is."""
+        params = dict(self.config.methods.get(method, {}))
+        if self.base_dir is None or not params:
+            return params
+        fields = navigator_class(method).Params.model_fields
+        for key, value in params.items():
+            extra = fields[key].json_schema_extra if key in fields else None
+            if isinstance(value, str) and isinstance(extra, dict) and extra.get("path") and not Path(value).is_absolute():
+                params[key] = str(self.base_dir / value)
+        return params
 
     def navigator(self, method: str, rng=None):
         """Build ``method`` with this scenario's settings for it."""

@@ -141,3 +141,24 @@ def test_dropouts_do_not_break_the_loop():
     g = mission_generators(0)
     r = run_mission(sc.spec, get_navigator("attention-dr", {}, g["navigator"]), generators=g)
     assert r.reached and np.isfinite(r.trajectory["heading_cmd"][:-1]).all()
+
+
+def test_model_and_policy_paths_are_relative_to_the_scenario_file(tmp_path, monkeypatch):
+    import shutil
+    from importlib import resources
+
+    from geomagnav.learning.io import default_model_dir
+
+    mission_dir = tmp_path / "project"
+    mission_dir.mkdir()
+    shutil.copytree(default_model_dir(), mission_dir / "net")
+    text = (resources.files("geomagnav") / "scenarios" / "paper-clean.toml").read_text()
+    (mission_dir / "mission.toml").write_text(
+        text + '\n[methods.attention-dr]\nmodel = "net"\n\n[methods.td3-gradient]\npolicy = "/abs/policies"\n')
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    sc = load_scenario(str(mission_dir / "mission.toml"))
+    assert sc.method_params("attention-dr")["model"] == str(mission_dir / "net")
+    assert sc.method_params("td3-gradient")["policy"] == "/abs/policies"  # absolute: as written
+    assert sc.navigator("attention-dr").predictor.meta.window == 20  # loaded from project/net
