@@ -123,8 +123,9 @@ class LearnedParams(NavigatorParams):
     """
 
     model: str | None = Field(
-        None, description="Directory of the model files (a path, relative to the scenario file); "
-                          "unset = the models shipped with the package.", json_schema_extra={"path": True})
+        None, description="Directory of the model files (a path, relative to the scenario file, or to "
+                          "the working directory for a shipped scenario given by name); unset = the "
+                          "models shipped with the package.", json_schema_extra={"path": True})
     prediction: Literal["step", "window"] = Field(
         "step", description="\"step\": predict from a sliding window every step (stride 1) and "
                             "steer its first heading; \"window\": predict every T steps and steer "

@@ -28,7 +28,8 @@ class RLParams(NavigatorParams):
 
     policy: str | None = Field(None, description="Directory of the policy files <name>.safetensors and "
                                "<name>.json (from `geomagnav train-rl`; a path, relative to the scenario "
-                               "file); unset = the shipped policy.", json_schema_extra={"path": True})
+                               "file, or to the working directory for a shipped scenario given by name); "
+                               "unset = the shipped policy.", json_schema_extra={"path": True})
 
 
 class RLNavigator(Navigator):
