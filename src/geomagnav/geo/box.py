@@ -7,7 +7,21 @@ from pydantic import Field, model_validator
 
 from geomagnav.core.config import StrictModel
 
-__all__ = ["Box"]
+__all__ = ["Box", "in_box"]
+
+
+def in_box(lat, lon, lat_min: float, lat_max: float, lon_min: float, lon_max: float, interior: bool = False):
+    """Whether (lat, lon) degrees lie in the box, its edges included (with ``interior``, not on
+    them); the box runs east from ``lon_min`` to ``lon_max``, longitudes compared modulo 360.
+    Scalars give a bool, arrays a boolean array."""
+    lat, lon = np.asarray(lat, float), np.asarray(lon, float)
+    east = (lon - lon_min) % 360.0
+    width = lon_max - lon_min
+    if interior:
+        inside = (lat > lat_min) & (lat < lat_max) & (east > 0.0) & (east < width)
+    else:
+        inside = (lat >= lat_min) & (lat <= lat_max) & (east <= width)
+    return bool(inside) if inside.ndim == 0 else inside
 
 
 class Box(StrictModel):
@@ -25,13 +39,5 @@ class Box(StrictModel):
         return self
 
     def contains(self, lat, lon, interior: bool = False):
-        """Whether (lat, lon) degrees lie in the box, its edges included (with ``interior``, not on
-        them); longitudes compared modulo 360."""
-        lat, lon = np.asarray(lat, float), np.asarray(lon, float)
-        east = (lon - self.lon_min) % 360.0
-        width = self.lon_max - self.lon_min
-        if interior:
-            inside = (lat > self.lat_min) & (lat < self.lat_max) & (east > 0.0) & (east < width)
-        else:
-            inside = (lat >= self.lat_min) & (lat <= self.lat_max) & (east <= width)
-        return bool(inside) if inside.ndim == 0 else inside
+        """`in_box` for this box."""
+        return in_box(lat, lon, self.lat_min, self.lat_max, self.lon_min, self.lon_max, interior)

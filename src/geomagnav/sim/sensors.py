@@ -14,6 +14,7 @@ import numpy as np
 
 from geomagnav.core.errors import InputError
 from geomagnav.field.elements import FieldElements, elements_from_xyz
+from geomagnav.geo.box import in_box
 
 __all__ = ["BlackoutBox", "Magnetometer", "ExecutionErrors", "OceanCurrent"]
 
@@ -43,8 +44,7 @@ class BlackoutBox:
     lon_max: float
 
     def contains(self, lat: float, lon: float) -> bool:
-        return (self.lat_min <= lat <= self.lat_max
-                and (lon - self.lon_min) % 360.0 <= self.lon_max - self.lon_min)
+        return in_box(lat, lon, self.lat_min, self.lat_max, self.lon_min, self.lon_max)
 
 
 class Magnetometer:
