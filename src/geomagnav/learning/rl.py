@@ -491,7 +491,7 @@ def _rollouts(env, act, label, seeds) -> tuple[list[np.ndarray], list[float], in
         while not done:
             xs.append(obs)
             ys.append(label(obs))
-            obs, _, terminated, truncated, info = env.step(np.array([act(obs)], np.float32))
+            obs, _, terminated, truncated, _ = env.step(np.array([act(obs)], np.float32))
             done = terminated or truncated
         reached += int(env.mission_result().reached)
     return xs, ys, reached
@@ -531,14 +531,15 @@ def train_distilled(cfg: RLTrainingConfig, out: str | Path, progress: bool = Tru
     stem = stem or cfg.algo
     d, env_cfg = cfg.distill, cfg.env_config()
     t0 = time.perf_counter()
+    teacher_cfgs = [_teacher_config(cfg, i) for i in range(len(d.teachers))]
     teachers, teacher_sha = [], {}
-    for i in range(len(d.teachers)):
+    for i, tcfg in enumerate(teacher_cfgs):
         tdir = out / "teachers" / f"teacher-{i}"
         if not (resume and all(p.exists() for p in policy_files(tdir, "td3-gradient"))):
-            train_rl(_teacher_config(cfg, i), tdir, progress, resume)
+            train_rl(tcfg, tdir, progress, resume)
         teachers.append(load_policy(tdir, "td3-gradient"))
         teacher_sha[f"teacher-{i}"] = teachers[-1].sidecar.sha256
-    envs = [MapFreeEnv(cfg.scenario, env_cfg, _teacher_config(cfg, i).missions) for i in range(len(teachers))]
+    envs = [MapFreeEnv(cfg.scenario, env_cfg, tcfg.missions) for tcfg in teacher_cfgs]
     torch.manual_seed(cfg.seed)
     gen = torch.Generator().manual_seed(cfg.seed)
     arch = Architecture(kind="mlp-tanh", n_obs=envs[0].encoder.size, hidden=list(cfg.td3.net_arch), activation="relu")

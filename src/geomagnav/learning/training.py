@@ -77,9 +77,10 @@ def _import_inductor():
     inductor fixes its directory when first asked), quieting the torch-internal deprecation warning
     that its import of torch.utils.mkldnn raises."""
     if "TORCHINDUCTOR_CACHE_DIR" not in os.environ:
+        directory = inductor_cache_dir()
         try:
-            os.makedirs(inductor_cache_dir(), exist_ok=True)
-            os.environ["TORCHINDUCTOR_CACHE_DIR"] = inductor_cache_dir()
+            os.makedirs(directory, exist_ok=True)
+            os.environ["TORCHINDUCTOR_CACHE_DIR"] = directory
         except OSError:
             pass  # an unwritable home: torch's default, under the temporary directory
     with warnings.catch_warnings():
