@@ -1,7 +1,8 @@
 """The learned navigators: `attention-dr` (Algorithm 1) and its ablations.
 
 Per step k (Algorithm 1): the calculated heading θ'_k (eq 5-7, the shared gradient estimator,
-which also flies the probes θ1 = 0, θ2 = 90); the record (x_k, y_k) of the move into reading k
+which also flies the two probe moves: θ1 = 0, θ2 = 90 as printed, or either side of the magnetic
+meridian towards the destination); the record (x_k, y_k) of the move into reading k
 (`geomagnav.learning.data`); once T records exist, the TA-LSTM predicts the next window from the
 last T (eq 23-31) and θ̄_k is its first heading (``prediction = "step"``, a sliding window of
 stride 1) or the element of the window predicted every T steps (``"window"``, as printed); the
@@ -29,7 +30,7 @@ from geomagnav.core.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
 from geomagnav.learning.data import FeatureBuilder, anchor_frame
 from geomagnav.navigators.base import Navigator, NavigatorParams
-from geomagnav.navigators.gradient import GradientHeadingEstimator
+from geomagnav.navigators.gradient import PROBE_HEADINGS, GradientHeadingEstimator, meridian_heading
 from geomagnav.core.angles import bearing_deg, circular_mean_deg
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
@@ -156,13 +157,17 @@ class LearnedParams(NavigatorParams):
         default=None, ge=0, le=1,
         description="Steer with this η instead of eq 34's (the calibration runs use 1: fly θ' "
                     "while the predictor watches); unset = eq 34.")
-    probes: Literal["north-east", "straddle"] = Field(
+    probes: Literal["north-east", "straddle", "meridian"] = Field(
         "north-east",
         description="\"north-east\": Algorithm 1's probes θ1 = 0, θ2 = 90; \"straddle\": θ̄_0 ∓ "
-                    "probe_spread_deg around the network's first prediction, so the probes that "
-                    "give J also make way (needs a model trained with pad).")
+                    "probe_spread_deg around the network's first prediction (needs a model "
+                    "trained with pad); \"meridian\": ∓ probe_spread_deg around the magnetic "
+                    "meridian towards the destination's inclination "
+                    "(`geomagnav.navigators.gradient.meridian_heading`). The last two make way "
+                    "while they give J.")
     probe_spread_deg: float = Field(default=45.0, gt=0, lt=90,
-                                    description="Half the angle between the straddle probes, deg.")
+                                    description="Half the angle between the straddle or meridian "
+                                                "probes, deg.")
     trust_gate: bool = Field(
         True, description="η = 0 (the network steers) at a step whose Δ the destination track did "
                           "not accept: a gradient above the main field's, or a Δ that disagrees "
@@ -226,11 +231,15 @@ class _Learned(Navigator):
         self.diffs: deque = deque(maxlen=self.cal_window)
         self.window_pred: np.ndarray | None = None
         self.window_age = 0
+        theta0 = math.nan
         if self.straddle:
             theta0 = self._predict()[0]
-            spread = self.params.probe_spread_deg
-            self.estimator.probe_headings = ((theta0 - spread) % 360.0, (theta0 + spread) % 360.0)
             self.window_pred = None
+        elif p.probes == "meridian":
+            theta0 = meridian_heading(first_observation.measured, destination.signature)
+        spread = p.probe_spread_deg
+        self.estimator.probe_headings = (PROBE_HEADINGS if not math.isfinite(theta0) else
+                                         ((theta0 - spread) % 360.0, (theta0 + spread) % 360.0))
 
     def _window(self) -> tuple[np.ndarray, np.ndarray]:
         """The last T records, front-padded with x_0 and no heading while fewer exist."""

@@ -24,11 +24,26 @@ from geomagnav.core.angles import bearing_deg
 from geomagnav.sim.objective import Objective, element_vector
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
-__all__ = ["PROBE_HEADINGS", "JacobianEstimator", "GradientHeadingEstimator", "Gradient2DParams", "Gradient2D"]
+__all__ = ["PROBE_HEADINGS", "meridian_heading", "JacobianEstimator", "GradientHeadingEstimator", "Gradient2DParams", "Gradient2D"]
 
 _ANGULAR = frozenset({"D", "I"})
 UPDATES = ("secant", "broyden")
 PROBE_HEADINGS = (0.0, 90.0)  # Algorithm 1: θ1 = 0 (north), θ2 = 90 (east)
+
+
+def meridian_heading(measured, destination) -> float:
+    """Heading (deg) along the magnetic meridian towards the destination's inclination.
+
+    Along a geocentric dipole's meridian tan I = 2 tan λ_m, so I grows towards magnetic north,
+    the direction D of the horizontal field: the heading is D where the destination's I
+    (``destination``, FieldElements) exceeds the measured one (``measured``), else D + 180;
+    in [0, 360). NaN where either reading lacks D or I. Scalars or arrays of one shape.
+    """
+    d, i0, i1 = (np.asarray(v, dtype=float) for v in (measured.D, measured.I, destination.I))
+    with np.errstate(invalid="ignore"):
+        heading = np.where(i1 >= i0, d, d + 180.0) % 360.0
+    heading = np.where(np.isfinite(d) & np.isfinite(i0) & np.isfinite(i1), heading, np.nan)
+    return float(heading) if heading.ndim == 0 else heading
 
 
 class JacobianEstimator:

@@ -7,7 +7,9 @@ import pytest
 
 from geomagnav.core.errors import ConfigError, ModelFileError
 from geomagnav.core.registry import available_navigators, get_navigator
+from geomagnav.field.elements import ELEMENT_NAMES, FieldElements
 from geomagnav.learning.navigators import load_predictor
+from geomagnav.navigators.gradient import meridian_heading
 from geomagnav.sim.mission import mission_generators, run_mission
 from geomagnav.sim.scenario import load_scenario
 
@@ -66,6 +68,15 @@ def test_fixed_eta_one_is_the_gradient_navigator():
 def test_straddle_probes_need_a_model_that_predicts_before_any_move():
     with pytest.raises(ModelFileError, match="region-free inputs.*needs probes = 'north-east'"):
         get_navigator("attention-dr", {"probes": "straddle"})
+
+
+def test_meridian_probes_straddle_the_magnetic_meridian_towards_the_destination():
+    t = _run("attention-dr", probes="meridian", probe_spread_deg=30.0).trajectory
+    sc = load_scenario("paper-clean")
+    reading = FieldElements(*(t[name][0] for name in ELEMENT_NAMES))
+    meridian = meridian_heading(reading, sc.spec.signature(*sc.spec.waypoints[0]))
+    np.testing.assert_allclose(t["heading_cmd"][:2], [meridian - 30.0, meridian + 30.0])
+    assert abs((meridian - t["bearing_true"][0] + 180.0) % 360.0 - 180.0) < 90.0  # the destination's side
 
 
 def test_north_east_probes_as_printed():

@@ -1,6 +1,7 @@
 """The eq 5-7 gradient estimator and the Jacobian updates (geomagnav.navigators.gradient)."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -8,7 +9,7 @@ import pytest
 from geomagnav.core.angles import bearing_deg
 from geomagnav.field.elements import FieldElements
 from geomagnav.navigators import GradientHeadingEstimator, JacobianEstimator
-from geomagnav.navigators.gradient import newton_direction
+from geomagnav.navigators.gradient import meridian_heading, newton_direction
 from geomagnav.sim import Observation
 
 
@@ -70,3 +71,37 @@ def test_relaxed_broyden_update_moves_j_by_eta_of_the_innovation(plane):
     jac.add(plane.S0 + plane.G @ np.array([5000.0, 10000.0]) + jump, 5000.0, 10000.0)
     np.testing.assert_allclose(jac.J[:, 1] - plane.G[:, 1], 0.5 * jump / 5000.0, rtol=1e-9)
     np.testing.assert_allclose(jac.J[:, 0], plane.G[:, 0], rtol=1e-9)
+
+
+def _elements(D, I):  # noqa: E741 -- the paper's symbol
+    return FieldElements(Bx=math.nan, By=math.nan, Bz=math.nan, F=math.nan, H=math.nan, I=I, D=D)
+
+
+@pytest.mark.parametrize(("d", "i_dest", "expected"), [(-4.0, 40.0, 356.0), (-4.0, 20.0, 176.0), (170.0, 31.0, 170.0)])
+def test_meridian_heading_points_to_magnetic_north_where_the_destination_dips_more(d, i_dest, expected):
+    assert meridian_heading(_elements(d, 30.0), _elements(0.0, i_dest)) == pytest.approx(expected)
+
+
+def test_meridian_heading_is_nan_without_a_reading():
+    assert math.isnan(meridian_heading(_elements(math.nan, 30.0), _elements(0.0, 40.0)))
+    assert math.isnan(meridian_heading(_elements(3.0, 30.0), _elements(0.0, math.nan)))
+
+
+def test_meridian_heading_faces_the_destination_on_the_real_field():
+    """WMM2020: for 500 random routes of 150-500 km within 60° of the equator, the heading lies
+    within 90° of the true bearing for most (a dipole's meridian, not the real field's)."""
+    from pyproj import Geod
+
+    from geomagnav.field.models import CautionWarning, get_model
+
+    rng = np.random.default_rng(0)
+    n = 500
+    lat, lon = rng.uniform(-60, 60, n), rng.uniform(-180, 180, n)
+    az, dist = rng.uniform(0, 360, n), rng.uniform(150e3, 500e3, n)
+    lon2, lat2, _ = Geod(ellps="WGS84").fwd(lon, lat, az, dist)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CautionWarning)  # a few points near the south magnetic pole
+        a, b = get_model("wmm2020")(lat, lon, 0.0, 2021.0), get_model("wmm2020")(lat2, lon2, 0.0, 2021.0)
+    heading = meridian_heading(a, b)
+    off = np.abs((heading - az + 180.0) % 360.0 - 180.0)
+    assert np.mean(off < 90.0) > 0.85
