@@ -264,7 +264,9 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
         errors, togo, miss = [], [], []
         for (a, b), seed in zip(legs, seeds):
             gens = mission_generators(int(seed))
-            nav = cls(cls.Params(fixed_eta=1.0, calibration_window=window), gens["navigator"], predictor=predictor)
+            # Algorithm 1's probes: the sidecar's calibration does not follow the navigators' default
+            nav = cls(cls.Params(fixed_eta=1.0, calibration_window=window, probes="north-east"), gens["navigator"],
+                      predictor=predictor)
             leg = leg_spec(spec, a, b, legs, epsilon=spec.epsilon[:1])
             with _survey_field():
                 result = run_mission(leg, nav, generators=gens)
