@@ -1,0 +1,85 @@
+"""attention-dr's probe moves: Algorithm 1's north-then-east against the meridian probes.
+
+Flies attention-dr with each probe setting on random missions of `geomagnav bench robustness`
+(``--sets``: region and seed of mission 0; each mission with its anomalies and without them)
+and on the paper's scenarios (seeds 0..``--seeds``-1). Prints one Markdown table: success and
+the median km over the straight line of the reached missions, and on the paper scenarios
+success, steps and km at seed 0 and the mean steps and km of the reached seeds.
+
+Run:  .venv/bin/python benchmarks/bench_probes.py [--sets world:0,world:1000,paper:0] [--seeds 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from geomagnav.experiments.robustness import write_missions
+from geomagnav.experiments.run import run_scenario
+
+VARIANTS = {
+    "north-east (default)": {},
+    "meridian, 30°": {"probes": "meridian", "probe_spread_deg": 30.0},
+    "meridian, 45°": {"probes": "meridian", "probe_spread_deg": 45.0},
+}
+
+
+def _fly(job):
+    scenario, params, seed = job
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, r, _ = run_scenario(scenario, "attention-dr", seed, {f"methods.attention-dr.{k}": v for k, v in params.items()})
+    return bool(r.reached), r.steps, r.distance_km, r.straight_km
+
+
+def _random_cell(runs) -> str:
+    ratio = [km / s for ok, _, km, s in runs if ok]
+    return f"{sum(r[0] for r in runs)}/{len(runs)} ({np.median(ratio):.3f})" if ratio else f"0/{len(runs)}"
+
+
+def _paper_cell(runs) -> str:
+    ok = [r for r in runs if r[0]]
+    first = f"{runs[0][1]}, {runs[0][2]:.1f} km" if runs[0][0] else "not reached"
+    mean = f"; reached {np.mean([r[1] for r in ok]):.1f}, {np.mean([r[2] for r in ok]):.1f} km" if ok else ""
+    return f"{len(ok)}/{len(runs)}; seed 0 {first}{mean}"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sets", default="world:0,world:1000,paper:0", help="region:seed,... of 100-mission sets")
+    ap.add_argument("--missions", type=int, default=100)
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--out", type=Path, default=Path("/tmp/geomagnav-probes"))
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    t0 = time.perf_counter()
+    sets = [(region, int(seed)) for region, seed in (s.split(":") for s in a.sets.split(","))]
+    files = {(region, seed): write_missions(a.out / f"{region}-{seed}", a.missions, seed, regions=region)
+             for region, seed in sets}
+    header = [f"{region} seed {seed}{kind}" for region, seed in sets for kind in (", anomalies", ", without")]
+    header += ["paper-clean", "paper-anomaly"]
+    rows = []
+    with ProcessPoolExecutor(a.workers) as pool:
+        for label, params in VARIANTS.items():
+            cells = []
+            for region, seed in sets:
+                for suffix in ("", "-control"):
+                    jobs = [(path, params, seed + i) for i, (path, _) in enumerate(files[(region, seed)][suffix])]
+                    cells.append(_random_cell(list(pool.map(_fly, jobs))))
+            for scenario in ("paper-clean", "paper-anomaly"):
+                cells.append(_paper_cell(list(pool.map(_fly, [(scenario, params, s) for s in range(a.seeds)]))))
+            rows.append((label, *cells))
+            print(" | ".join(rows[-1]), flush=True)
+    print("\n| probes | " + " | ".join(header) + " |\n|---|" + "---|" * len(header))
+    for r in rows:
+        print("| " + " | ".join(r) + " |")
+    print(f"\n{time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
