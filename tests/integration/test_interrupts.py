@@ -49,8 +49,15 @@ def _no_command_outlives_its_test():
             proc.wait()
 
 
+def _default_sigint() -> None:
+    """Ctrl-C's default action in the command, which a shell's background job (`make test &`)
+    would otherwise start with Ctrl-C ignored, and so never stop on it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _popen(args: list[str], **popen) -> subprocess.Popen:
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, **popen)
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_default_sigint,
+                            **popen)
     _STARTED.append(proc)
     return proc
 

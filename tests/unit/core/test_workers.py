@@ -12,6 +12,15 @@ from geomagnav.core import workers
 from geomagnav.core.workers import WorkerDied, process_pool, sigint_deferred
 
 
+@pytest.fixture(autouse=True)
+def _ctrl_c_raises():
+    """Ctrl-C raises KeyboardInterrupt here even where the suite runs as a shell's background job,
+    which starts with Ctrl-C ignored (and then rightly ignores it)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def _square(x: int) -> int:
     return x * x
 
