@@ -31,7 +31,7 @@ UPDATES = ("secant", "broyden")
 PROBE_HEADINGS = (0.0, 90.0)  # Algorithm 1: θ1 = 0 (north), θ2 = 90 (east)
 
 
-def meridian_heading(measured, destination) -> float:
+def meridian_heading(measured, destination) -> float | np.ndarray:
     """Heading (deg) along the magnetic meridian towards the destination's inclination.
 
     Along a geocentric dipole's meridian tan I = 2 tan λ_m, so I grows towards magnetic north,
