@@ -13,28 +13,19 @@ from __future__ import annotations
 
 import argparse
 import time
-import warnings
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
+from bench_ladder import _fly  # one run: (scenario, navigator, parameters, seed) → reached, steps, km, straight km
 from geomagnav.experiments.robustness import write_missions
-from geomagnav.experiments.run import run_scenario
 
 VARIANTS = {
     "north-east (default)": {},
     "meridian, 30°": {"probes": "meridian", "probe_spread_deg": 30.0},
     "meridian, 45°": {"probes": "meridian", "probe_spread_deg": 45.0},
 }
-
-
-def _fly(job):
-    scenario, params, seed = job
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        _, r, _ = run_scenario(scenario, "attention-dr", seed, {f"methods.attention-dr.{k}": v for k, v in params.items()})
-    return bool(r.reached), r.steps, r.distance_km, r.straight_km
 
 
 def _random_cell(runs) -> str:
@@ -69,10 +60,10 @@ def main() -> None:
             cells = []
             for region, seed in sets:
                 for suffix in ("", "-control"):
-                    jobs = [(path, params, seed + i) for i, (path, _) in enumerate(files[(region, seed)][suffix])]
+                    jobs = [(path, "attention-dr", params, seed + i) for i, (path, _) in enumerate(files[(region, seed)][suffix])]
                     cells.append(_random_cell(list(pool.map(_fly, jobs))))
             for scenario in ("paper-clean", "paper-anomaly"):
-                cells.append(_paper_cell(list(pool.map(_fly, [(scenario, params, s) for s in range(a.seeds)]))))
+                cells.append(_paper_cell(list(pool.map(_fly, [(scenario, "attention-dr", params, s) for s in range(a.seeds)]))))
             rows.append((label, *cells))
             print(" | ".join(rows[-1]), flush=True)
     print("\n| probes | " + " | ".join(header) + " |\n|---|" + "---|" * len(header))

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from geomagnav.core.angles import wrap180
 from geomagnav.core.errors import ConfigError, ModelFileError
 from geomagnav.core.registry import available_navigators, get_navigator
 from geomagnav.field.elements import ELEMENT_NAMES, FieldElements
@@ -76,7 +77,7 @@ def test_meridian_probes_straddle_the_magnetic_meridian_towards_the_destination(
     reading = FieldElements(*(t[name][0] for name in ELEMENT_NAMES))
     meridian = meridian_heading(reading, sc.spec.signature(*sc.spec.waypoints[0]))
     np.testing.assert_allclose(t["heading_cmd"][:2], [meridian - 30.0, meridian + 30.0])
-    assert abs((meridian - t["bearing_true"][0] + 180.0) % 360.0 - 180.0) < 90.0  # the destination's side
+    assert abs(wrap180(meridian - t["bearing_true"][0])) < 90.0  # the destination's side
 
 
 def test_north_east_probes_as_printed():

@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-from geomagnav.core.angles import bearing_deg
+from geomagnav.core.angles import bearing_deg, wrap180
 from geomagnav.field.elements import FieldElements
 from geomagnav.navigators import GradientHeadingEstimator, JacobianEstimator
 from geomagnav.navigators.gradient import meridian_heading, newton_direction
@@ -101,7 +101,7 @@ def test_meridian_heading_faces_the_destination_on_the_real_field():
     lon2, lat2, _ = Geod(ellps="WGS84").fwd(lon, lat, az, dist)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", CautionWarning)  # a few points near the south magnetic pole
-        a, b = get_model("wmm2020")(lat, lon, 0.0, 2021.0), get_model("wmm2020")(lat2, lon2, 0.0, 2021.0)
-    heading = meridian_heading(a, b)
-    off = np.abs((heading - az + 180.0) % 360.0 - 180.0)
+        model = get_model("wmm2020")
+        a, b = model(lat, lon, 0.0, 2021.0), model(lat2, lon2, 0.0, 2021.0)
+    off = np.abs(wrap180(meridian_heading(a, b) - az))
     assert np.mean(off < 90.0) > 0.85
