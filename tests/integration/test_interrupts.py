@@ -145,8 +145,11 @@ def _spawned(pids: list[int]) -> list[int]:
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
-@pytest.mark.parametrize("target", ["group", "parent"])
-def test_ctrl_c_while_the_networks_train_side_by_side_stops_every_worker(tmp_path, target):
+@pytest.mark.parametrize(("target", "wait"), [("group", 1.0), ("parent", 1.0), ("group", 0.0)],
+                         ids=["group", "parent", "group-while-workers-import"])
+def test_ctrl_c_while_the_networks_train_side_by_side_stops_every_worker(tmp_path, target, wait):
+    """``wait`` s after both workers exist: into their first epochs, or at once (still importing,
+    before they ignore Ctrl-C)."""
     config = tmp_path / "long.toml"
     config.write_text("epochs = 400\ncalibration_legs = 2\n[data]\nn_missions = 40\nmax_steps = 60\n")
     proc = _popen([str(SCRIPT), "train", "--config", str(config), "--out", str(tmp_path / "m"),
@@ -155,7 +158,7 @@ def test_ctrl_c_while_the_networks_train_side_by_side_stops_every_worker(tmp_pat
     while len(_spawned(_live_processes(proc.pid))) < 2 and time.monotonic() < deadline:
         time.sleep(0.1)
     assert len(_spawned(_live_processes(proc.pid))) == 2  # the two training workers are running
-    time.sleep(1.0)  # into their first epochs
+    time.sleep(wait)
     if target == "group":
         os.killpg(proc.pid, signal.SIGINT)
     else:

@@ -17,6 +17,7 @@ import sys
 import threading
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
+from multiprocessing import resource_tracker
 from multiprocessing.pool import AsyncResult, Pool
 from typing import Any
 
@@ -149,6 +150,10 @@ def process_pool(workers: int, start: str = "spawn", *, setup: Callable[..., Non
     waits for the workers; leaving it by an exception terminates them.
     """
     pool = None
+    if hasattr(signal, "pthread_sigmask"):
+        # multiprocessing starts its resource tracker with the first spawned process, and unblocks
+        # SIGINT after it: started inside `sigint_deferred`, it would unblock Ctrl-C for the workers
+        resource_tracker.ensure_running()
     try:
         with sigint_deferred():  # a Ctrl-C while the workers start is raised here, once they exist
             pool = mp.get_context(start).Pool(workers, init_worker, (setup, setup_args))

@@ -5,6 +5,9 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -71,3 +74,24 @@ def test_a_worker_that_dies_is_an_error_not_a_hang():
     with pytest.raises(WorkerDied):
         with process_pool(1, "spawn") as pool:
             list(pool.imap(_die, range(2)))
+
+
+_WORKER_MASKS = """
+from pathlib import Path
+from geomagnav.core.workers import process_pool
+with process_pool(2, "spawn") as pool:
+    status = [pool.apply_async(Path.read_text, (Path("/proc/self/status"),)) for _ in range(4)]
+    for s in status:
+        print(s.get().split("SigBlk:")[1].split()[0])
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs /proc")
+def test_spawned_workers_start_with_ctrl_c_blocked_in_a_fresh_process():
+    """multiprocessing's resource tracker, started with the first spawned worker, unblocks
+    SIGINT in its parent; the pool's workers must still inherit it blocked (a fresh interpreter:
+    in this one the tracker already runs)."""
+    out = subprocess.run([sys.executable, "-c", _WORKER_MASKS], capture_output=True, text=True, timeout=120,
+                         check=True).stdout.split()
+    assert len(out) == 4
+    assert all(int(mask, 16) & (1 << (signal.SIGINT - 1)) for mask in out), out
