@@ -87,20 +87,37 @@ def _mle(e: np.ndarray, min_sigma_deg: float) -> tuple[float, float]:
     return mu, max(float(np.mean((e - mu) ** 2)), min_sigma_deg**2)
 
 
-def fit_error_mle(errors, one_sided: bool = True, min_sigma_deg: float = 0.5, togo_km=None,
-                  edges_km=(), handover_km: float = 0.0) -> ErrorModel:
-    """MLE of a normal distribution for the window errors (eq 33-34).
+MAD_TO_SIGMA = 1.4826  # σ = 1.4826·MAD for a normal distribution (1 / Φ⁻¹(3/4))
 
-    μ̂ = mean(e), σ̂² = mean((e - μ̂)²); σ̂ is floored at ``min_sigma_deg`` so a perfectly
-    consistent fit set cannot make η a step function. With ``togo_km`` (one predicted distance
-    to go per error) and ``edges_km`` (ascending upper edges; a last band up to inf is added),
-    the same MLE is also made per band; a band with fewer than 2 errors takes the pooled fit.
+
+def _robust(e: np.ndarray, min_sigma_deg: float) -> tuple[float, float]:
+    mu = float(np.median(e))
+    return mu, max(MAD_TO_SIGMA * float(np.median(np.abs(e - mu))), min_sigma_deg) ** 2
+
+
+ESTIMATORS = {"mle": _mle, "robust": _robust}
+
+
+def fit_error_mle(errors, one_sided: bool = True, min_sigma_deg: float = 0.5, togo_km=None,
+                  edges_km=(), handover_km: float = 0.0, estimator: str = "mle") -> ErrorModel:
+    """Normal distribution N(μ, σ²) of the window errors (eq 33-34).
+
+    ``estimator`` ``"mle"`` (eq 34 as printed): μ̂ = mean(e), σ̂² = mean((e - μ̂)²);
+    ``"robust"``: μ̂ = median(e), σ̂ = 1.4826·median|e - μ̂|, which estimate the same
+    parameters where e is normal and are not inflated by a few gross errors. σ̂ is floored at
+    ``min_sigma_deg`` so a perfectly consistent fit set cannot make η a step function. With
+    ``togo_km`` (one predicted distance to go per error) and ``edges_km`` (ascending upper
+    edges; a last band up to inf is added), the same fit is also made per band; a band with
+    fewer than 2 errors takes the pooled fit.
     """
+    if estimator not in ESTIMATORS:
+        raise InputError(f"unknown eq 34 estimator {estimator!r}; expected one of {sorted(ESTIMATORS)}")
+    fit = ESTIMATORS[estimator]
     e = np.asarray(errors, dtype=float).ravel()
     ok = np.isfinite(e)
     if ok.sum() < 2:
         raise InputError(f"MLE of the heading error needs at least 2 finite windows, got {int(ok.sum())}")
-    mu, sigma2 = _mle(e[ok], min_sigma_deg)
+    mu, sigma2 = fit(e[ok], min_sigma_deg)
     bands = []
     if togo_km is not None and len(edges_km):
         d = np.asarray(togo_km, dtype=float).ravel()
@@ -109,7 +126,7 @@ def fit_error_mle(errors, one_sided: bool = True, min_sigma_deg: float = 0.5, to
         lo = 0.0
         for hi in [*map(float, edges_km), math.inf]:
             sel = ok & (d >= lo) & (d < hi)
-            b_mu, b_s2 = _mle(e[sel], min_sigma_deg) if sel.sum() >= 2 else (mu, sigma2)
+            b_mu, b_s2 = fit(e[sel], min_sigma_deg) if sel.sum() >= 2 else (mu, sigma2)
             bands.append((hi, b_mu, b_s2, int(sel.sum())))
             lo = hi
     return ErrorModel(mu=mu, sigma2=sigma2, n=int(ok.sum()), one_sided=one_sided, bands=tuple(bands),

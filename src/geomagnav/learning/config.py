@@ -140,6 +140,10 @@ class TrainingConfig(_Strict):
                           "(TORCHINDUCTOR_CACHE_DIR, default ~/.cache/geomagnav/torchinductor), but not bitwise "
                           "the weights of an eager fit")
     calibration_one_sided: bool = True
+    calibration_estimator: Literal["mle", "robust"] = Field(
+        default="mle", description="how (μ, σ²) of eq 34 are fitted to the calibration errors: \"mle\", the "
+        "normal MLE as printed (mean, mean squared deviation); \"robust\", the median and (1.4826·MAD)², "
+        "the same parameters for normal errors, but not inflated by a few legs whose θ' and θ̄ disagree")
     calibration_legs: int = Field(default=20, ge=1, description="legs flown to fit eq 33-34")
     calibration_routes: Literal["validation", "region"] = Field(  # of the network; hold-course: validation
         default="region", description="the validation split's legs, or fresh random legs anywhere in the "

@@ -248,13 +248,13 @@ def _leg_records(traj: dict, features, dest: Destination, signature, dest_utm) -
 
 
 def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: bool, window: int,
-                     reached_only: bool = False, bands_km=(), hold_legs_ab=None, legs: str = "pairs"
-                     ) -> tuple[ErrorModel, ErrorModel]:
+                     reached_only: bool = False, bands_km=(), hold_legs_ab=None, legs: str = "pairs",
+                     estimator: str = "mle") -> tuple[ErrorModel, ErrorModel]:
     """Error models N(μ, σ²) of eq 33-34 in the regime they are used: each leg is flown in the
     anomaly-free field with η ≡ 1 (steering θ', as where the field is regular) while the
     predictor watches; e of eq 33 is recorded at every step (``reached_only``: only on the
     legs that reach, where θ' itself works), with the predicted distance to go for the
-    ``bands_km`` fit. Returns the models of the network (attention-dr, on ``legs_ab``) and of the
+    ``bands_km`` fit, by ``estimator`` (`fit_error_mle`). Returns the models of the network (attention-dr, on ``legs_ab``) and of the
     hold-course predictor (mle-gate, one band, on ``hold_legs_ab``, default ``legs_ab``)."""
     from geomagnav.learning.navigators import AttentionDR, MLEGate, Predictor
 
@@ -282,7 +282,7 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
         miss_km = np.concatenate(miss)
         handover = float(np.percentile(miss_km[np.isfinite(miss_km)], 90)) if banded and np.isfinite(miss_km).any() else 0.0
         fits.append(fit_error_mle(np.concatenate(errors), one_sided, togo_km=np.concatenate(togo),
-                                  edges_km=bands, handover_km=handover))
+                                  edges_km=bands, handover_km=handover, estimator=estimator))
     return fits[0], fits[1]
 
 
@@ -442,7 +442,8 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     cal_seeds = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA1])).integers(0, 2**31 - 1, len(cal_legs))
     err_net, err_hold = fit_calibrations(model, meta, anomaly_free(base_spec), cal_legs,
                                          cal_seeds, cfg.calibration_one_sided, cfg.calibration_window or T,
-                                         cfg.calibration_reached_only, cfg.calibration_bands_km, val_legs, cfg.data.legs)
+                                         cfg.calibration_reached_only, cfg.calibration_bands_km, val_legs, cfg.data.legs,
+                                         cfg.calibration_estimator)
     t_cal = time.perf_counter()
     test_loss, test_deg, _, _ = _evaluate(model, cfg, norm(w_test), w_test)
     w_step = windows(test, stride=1)  # every navigation step's window (stride 1)

@@ -33,6 +33,23 @@ def test_mle_is_mean_and_biased_variance():
     assert fit_error_mle([3.0, 3.0, 3.0]).sigma2 == pytest.approx(0.25)  # floor 0.5°
 
 
+
+def test_robust_fit_estimates_the_same_normal_and_ignores_a_few_gross_errors():
+    rng = np.random.default_rng(2)
+    e = rng.normal(5.0, 2.0, 20000)
+    m = fit_error_mle(e, estimator="robust")
+    assert m.mu == pytest.approx(5.0, abs=0.05) and m.sigma2 == pytest.approx(4.0, rel=0.05)
+    gross = np.concatenate([e, np.full(1000, 120.0)])  # 5 % of windows where θ' and θ̄ disagree by 120°
+    mle, robust = fit_error_mle(gross), fit_error_mle(gross, estimator="robust")
+    assert mle.sigma2 > 100 * 4.0  # the normal MLE's σ² is dominated by them
+    assert robust.mu == pytest.approx(5.0, abs=0.2) and robust.sigma2 == pytest.approx(4.0, rel=0.15)
+    bands = fit_error_mle(gross, togo_km=np.where(np.arange(gross.size) % 2 == 0, 10.0, 200.0), edges_km=(25.0,),
+                          estimator="robust")
+    assert all(b[1] == pytest.approx(5.0, abs=0.3) and b[2] == pytest.approx(4.0, rel=0.2) for b in bands.bands)
+    assert fit_error_mle([3.0, 3.0, 3.0], estimator="robust").sigma2 == pytest.approx(0.25)  # floor 0.5°
+    with pytest.raises(InputError, match="unknown eq 34 estimator 'median'"):
+        fit_error_mle(e, estimator="median")
+
 def test_eta_eq34():
     m = ErrorModel(mu=5.0, sigma2=4.0, n=10, one_sided=False)
     assert anomaly_weight(5.0, m) == pytest.approx(1.0)

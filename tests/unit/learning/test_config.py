@@ -98,3 +98,14 @@ def _training_ok(cfg, op, path) -> bool:
 def test_every_single_edit_of_a_training_config(tmp_path):
     n, failures = edit_failures(tmp_path, _training_base(), load_training_config, _training_ok)
     assert n > 500 and failures == []
+
+
+def test_calibration_estimator_is_validated_and_the_presets_fit_as_printed(tmp_path):
+    assert TrainingConfig().calibration_estimator == "mle"
+    assert {load_training_config(preset=name).calibration_estimator for name in training_presets()} == {"mle"}
+    p = tmp_path / "t.toml"
+    p.write_text('calibration_estimator = "robust"\n')
+    assert load_training_config(p).calibration_estimator == "robust"
+    p.write_text('calibration_estimator = "median"\n')
+    with pytest.raises(ConfigError, match="calibration_estimator"):
+        load_training_config(p)
