@@ -1,0 +1,59 @@
+"""benchmarks/bench_probes.py and bench_training_runs.py: their settings, caches and table cells."""
+
+
+def _load(repo, name: str):
+    """The benchmark script ``name`` as a module (with benchmarks/ importable, as when it runs)."""
+    import importlib.util
+    import sys
+
+    sys.path.insert(0, str(repo / "benchmarks"))  # they import bench_ladder and bench_probes
+    try:
+        spec = importlib.util.spec_from_file_location(name, repo / "benchmarks" / f"{name}.py")
+        bench = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(bench)
+    finally:
+        sys.path.remove(str(repo / "benchmarks"))
+    return bench
+
+
+def test_probe_benchmark_compares_the_default_with_the_meridian_probes(repo):
+    from geomagnav.learning.navigators import LearnedParams
+
+    bench = _load(repo, "bench_probes")
+    assert list(bench.VARIANTS)[0] == "north-east (default)" and bench.VARIANTS["north-east (default)"] == {}
+    assert LearnedParams().probes == "north-east"
+    for params in bench.VARIANTS.values():
+        LearnedParams(**params)  # every setting is a valid [methods.attention-dr] table
+
+
+def test_probe_benchmark_cells_count_reached_runs_and_their_median_path(repo):
+    bench = _load(repo, "bench_probes")
+    runs = [(True, 80, 102.0, 100.0), (False, 300, 1500.0, 100.0), (True, 90, 210.0, 200.0)]
+    assert bench._random_cell(runs) == "2/3 (1.035)"  # median of 1.02 and 1.05; the failure left out
+    assert bench._random_cell([(False, 300, 1500.0, 100.0)]) == "0/1"
+    assert bench._paper_cell(runs) == "2/3; seed 0 80, 102.0 km; reached 85.0, 156.0 km"
+    assert bench._paper_cell(runs[1:]) == "1/2; seed 0 not reached; reached 90.0, 210.0 km"
+
+
+def test_training_runs_benchmark_reuses_a_network_trained_with_the_same_config(repo, tmp_path, monkeypatch):
+    import json
+
+    from geomagnav.learning.config import load_training_config
+
+    bench = _load(repo, "bench_training_runs")
+    calls = []
+    monkeypatch.setattr(bench, "train_and_save", lambda *args, **kwargs: calls.append(args))
+    cfg = load_training_config(preset="geomagnav").model_copy(update={"seed": 3, "calibration_estimator": "robust"})
+    (tmp_path / "seed-3-robust").mkdir()
+    (tmp_path / "seed-3-robust" / "model.json").write_text(json.dumps({"config": cfg.model_dump(mode="json")}))
+    assert bench.trained(tmp_path, 3, "robust", 1) == tmp_path / "seed-3-robust" and not calls
+    bench.trained(tmp_path, 3, "mle", 1)  # another config: trained
+    assert len(calls) == 1 and calls[0][0].calibration_estimator == "mle" and calls[0][0].seed == 3
+
+
+def test_training_runs_benchmark_reads_the_far_band_and_the_handover(repo):
+    from geomagnav.learning.io import default_model_dir, load_model
+
+    em = load_model(None, stem="model")[1].error_model
+    _, mu, sigma2, _ = em.bands[-1]
+    assert _load(repo, "bench_training_runs").calibration_cell(default_model_dir()) == f"{mu:.1f}, {sigma2:.0f}; {em.handover_km:.0f} km"
