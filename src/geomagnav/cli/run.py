@@ -49,6 +49,8 @@ def run_command(
                f"deviation {record['deviation']:.4f}, heading variance {record['heading_variance']:.2f} deg²")
     typer.echo(f"  arrival {record['arrival']['lat']:.3f}°N {record['arrival']['lon']:.3f}°E, "
                f"{record['miss_km']:.2f} km from the destination (straight line {record['straight_km']:.1f} km)")
+    for why in record["why"]:
+        typer.echo(f"  why: {why}")
     if record["fallback_steps"]:
         typer.echo(f"  {record['fallback_steps']} steps fell back to the calculated heading θ' "
                    "(network inputs outside the training range)")

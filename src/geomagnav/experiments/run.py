@@ -17,7 +17,8 @@ from geomagnav.core import fileio
 from geomagnav.sim.scenario import Scenario, load_scenario, warn_zone
 from geomagnav.field import BlackoutWarning, CautionWarning
 from geomagnav.learning.domain import DomainWarning, domain_warnings
-from geomagnav.sim import MissionResult, mission_generators, run_mission
+from geomagnav.sim import MissionResult, mission_generators, run_mission, step_length_m
+from geomagnav.sim.diagnosis import leg_diagnosis
 
 __all__ = ["run_scenario", "run_one", "result_record", "write_outputs"]
 
@@ -59,12 +60,20 @@ def domain_notes(sc: Scenario, method: str, navigator=None) -> list[str]:
 
 
 def result_record(sc: Scenario, method: str, seed: int, result: MissionResult) -> dict[str, Any]:
-    """The JSON object of a run: identity, provenance, the mission metrics with legs, and the
-    ways the mission lies outside the navigator's training domain (``domain_warnings``)."""
+    """The JSON object of a run: identity, provenance, the mission metrics with legs, the ways
+    the mission lies outside the navigator's training domain (``domain_warnings``), and why each
+    leg that did not arrive failed, told from the truth (``why``, per leg and for the run;
+    `geomagnav.sim.diagnosis`)."""
     config = {"scenario": sc.config.model_dump(mode="json"), "method": method,
               "params": sc.method_params(method)}
-    return {"scenario": sc.name, "method": method, **fileio.provenance(seed, config), **result.summary(),
-            "domain_warnings": domain_notes(sc, method), "notes": list(sc.notes)}
+    summary = result.summary()
+    move_km = step_length_m(sc.spec.speed_law.v0_kn, sc.spec.step_minutes) / 1000.0
+    why = []
+    for leg, entry in zip(result.legs, summary["legs"]):
+        entry["why"] = leg_diagnosis(sc.spec, leg, move_km)
+        why += [f"leg {leg.index}: {w}" if len(result.legs) > 1 else w for w in entry["why"]]
+    return {"scenario": sc.name, "method": method, **fileio.provenance(seed, config), **summary,
+            "domain_warnings": domain_notes(sc, method), "notes": list(sc.notes), "why": why}
 
 
 def run_one(task: dict[str, Any]) -> dict[str, Any]:

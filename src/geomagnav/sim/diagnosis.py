@@ -1,0 +1,67 @@
+"""Why a leg did not arrive, told from the truth: for the run's output, never for the navigator.
+
+A navigator sees only its readings (`geomagnav.sim.observation`); these diagnoses read the truth
+field of the `MissionSpec` after the run, to tell the user which limit of map-free navigation
+the leg met. Field values in nT, distances in km, bearings in degrees clockwise from north.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+from geomagnav.field import BlackoutWarning, CautionWarning
+from geomagnav.sim.mission import LegResult, MissionSpec
+
+__all__ = ["horizontal_gradient", "leg_diagnosis"]
+
+GRADIENT_STEP_M = 500.0  # half-width of the central differences
+
+
+def horizontal_gradient(spec: MissionSpec, lat: float, lon: float) -> tuple[np.ndarray, float]:
+    """Singular values (nT/km, descending) of the truth field's horizontal gradient of (Bx, By,
+    Bz) at (lat, lon), on the mission's UTM grid, and the bearing (0-180°) of its weakest
+    direction: the horizontal direction in which the vector field changes least."""
+    proj, h = spec.projection, GRADIENT_STEP_M
+    e0, n0 = proj.forward(lat, lon)
+
+    def vector(de: float, dn: float) -> np.ndarray:
+        la, lo = proj.inverse(e0 + de, n0 + dn)
+        with warnings.catch_warnings():  # the run has warned of NOAA's zones once already
+            warnings.simplefilter("ignore", BlackoutWarning)
+            warnings.simplefilter("ignore", CautionWarning)
+            f = spec.field(la, lo, -spec.depth_m, spec.epoch)
+        return np.array([f.Bx, f.By, f.Bz], dtype=float)
+
+    J = np.column_stack([vector(0.0, h) - vector(0.0, -h), vector(h, 0.0) - vector(-h, 0.0)]) / (2.0 * h / 1000.0)
+    _, s, vt = np.linalg.svd(J)
+    weak_north, weak_east = vt[-1]
+    return s, math.degrees(math.atan2(weak_east, weak_north)) % 180.0
+
+
+def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float) -> list[str]:
+    """One sentence per limit the leg met (empty if it arrived).
+
+    - **weak gradient**: at the leg's start one move of ``move_km`` changes (Bx, By, Bz) by less,
+      along the gradient's weakest direction, than the noise of the difference of two readings
+      (√2 σ of the magnetometer's noisiest axis), so eq 6 cannot resolve that direction;
+    - **ambiguous signature**: the leg stopped (F <= ε, eq 10) but not within the arrival
+      radius: the signature there lies within ε of the destination's.
+    """
+    if leg.arrived:
+        return []
+    why = []
+    noise = math.sqrt(2.0) * max(spec.magnetometer.noise)
+    if noise > 0 and math.isfinite(move_km) and move_km > 0:
+        s, weak = horizontal_gradient(spec, *leg.origin)
+        if s[-1] * move_km < noise:
+            why.append(f"weak gradient: at the leg's start the field changes {s[-1]:.2f} nT/km along "
+                       f"{weak:.0f}°/{weak + 180.0:.0f}° (against {s[0]:.1f} nT/km across it); a {move_km:.1f} km "
+                       f"move sees {s[-1] * move_km:.1f} nT there, below the {noise:.1f} nT noise of two readings, "
+                       "so the gradient estimate (eq 6) cannot resolve that direction")
+    if leg.reached:
+        why.append(f"ambiguous signature: F <= ε (eq 10) held {leg.miss_km:.1f} km from the destination, "
+                   "where the field's signature lies within ε of the destination's")
+    return why

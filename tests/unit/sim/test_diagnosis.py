@@ -1,0 +1,58 @@
+"""Why a leg did not arrive, from the truth: the weak-gradient and ambiguous-signature sentences."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from geomagnav.sim import LegResult, Magnetometer
+from geomagnav.sim.diagnosis import horizontal_gradient, leg_diagnosis
+
+
+def _leg(**kw) -> LegResult:
+    args = dict(index=0, origin=(21.9, 134.1), destination=(21.3, 134.9), reached=False, end_reason="max_iterations",
+                steps=150, distance_km=750.0, deviation=0.5, heading_variance=100.0, arrival=(21.5, 134.5),
+                final_objective=0.4, miss_km=50.0, straight_km=107.0, arrived=False)
+    args.update(kw)
+    return LegResult(**args)
+
+
+def test_the_gradient_of_the_linear_field_is_weakest_towards_the_east(small_mission):
+    s, weak = horizontal_gradient(small_mission(), 21.9, 134.1)
+    # linear_field: Bz grows 1700 nT per degree of latitude (15.3 nT/km north), By 180 nT per
+    # degree of longitude (1.74 nT/km east at 21.9°N): the weak direction is east-west
+    assert s[0] == pytest.approx(1700.0 / 110.75, rel=0.02)
+    assert s[1] == pytest.approx(180.0 / (111.32 * math.cos(math.radians(21.9))), rel=0.05)
+    assert abs(weak - 90.0) < 5.0
+
+
+def test_a_weak_gradient_is_named_only_where_one_move_cannot_see_it_through_the_noise(small_mission):
+    quiet, noisy = small_mission(magnetometer=Magnetometer((1.0, 1.0, 1.0))), small_mission(magnetometer=Magnetometer((10.0, 10.0, 10.0)))
+    assert leg_diagnosis(quiet, _leg(), 5.0) == []  # 1.9 nT/km x 5 km = 9 nT > √2 nT
+    (why,) = leg_diagnosis(noisy, _leg(), 5.0)  # 9 nT < 14.1 nT
+    assert why.startswith("weak gradient:") and "14.1 nT noise of two readings" in why and "eq 6" in why
+    assert leg_diagnosis(noisy, _leg(arrived=True, miss_km=2.0), 5.0) == []  # an arrived leg needs no reason
+    assert leg_diagnosis(small_mission(), _leg(), 5.0) == []  # a noise-free magnetometer resolves any gradient
+
+
+def test_a_stop_short_of_the_destination_is_an_ambiguous_signature(small_mission):
+    (why,) = leg_diagnosis(small_mission(magnetometer=Magnetometer((1.0, 1.0, 1.0))),
+                           _leg(reached=True, end_reason="reached", miss_km=41.0), 5.0)
+    assert why.startswith("ambiguous signature:") and "41.0 km from the destination" in why
+
+
+def test_a_run_record_says_why_each_leg_failed():
+    from geomagnav.experiments.run import result_record, run_scenario
+    from geomagnav.sim.scenario import load_scenario
+
+    def record(overrides):
+        sc, result, seed = run_scenario(load_scenario("paper-clean", overrides), "gradient-2d", 0)
+        return result_record(sc, "gradient-2d", seed, result)
+
+    cut = record({"mission.max_iterations": 3})
+    assert not cut["arrived"] and cut["why"] == cut["legs"][0]["why"] == []  # 1.8 nT/km x 5 km is resolved at 1 nT
+    noisy = record({"mission.max_iterations": 3, "sensors.magnetometer_noise_nt": [10.0, 10.0, 10.0]})
+    assert len(noisy["why"]) == 1 and noisy["why"] == noisy["legs"][0]["why"]
+    assert noisy["why"][0].startswith("weak gradient: at the leg's start the field changes 1.79 nT/km")
+    assert record({})["why"] == []  # arrived
