@@ -19,6 +19,7 @@ from geomagnav.field import BlackoutWarning, CautionWarning
 from geomagnav.learning.domain import DomainWarning, domain_warnings
 from geomagnav.sim import MissionResult, mission_generators, run_mission, step_length_m
 from geomagnav.sim.diagnosis import leg_diagnosis
+from geomagnav.sim.mission import HOURS_PER_YEAR
 
 __all__ = ["run_scenario", "run_one", "result_record", "write_outputs"]
 
@@ -68,9 +69,12 @@ def result_record(sc: Scenario, method: str, seed: int, result: MissionResult) -
               "params": sc.method_params(method)}
     summary = result.summary()
     move_km = step_length_m(sc.spec.speed_law.v0_kn, sc.spec.step_minutes) / 1000.0
+    t = result.trajectory
     why = []
     for leg, entry in zip(result.legs, summary["legs"]):
-        entry["why"] = leg_diagnosis(sc.spec, leg, move_km)
+        rows = t["leg"] == leg.index
+        path = (t["lat"][rows], t["lon"][rows], sc.spec.epoch + t["time_h"][rows] / HOURS_PER_YEAR)
+        entry["why"] = leg_diagnosis(sc.spec, leg, move_km, path)
         why += [f"leg {leg.index}: {w}" if len(result.legs) > 1 else w for w in entry["why"]]
     return {"scenario": sc.name, "method": method, **fileio.provenance(seed, config), **summary,
             "domain_warnings": domain_notes(sc, method), "notes": list(sc.notes), "why": why}

@@ -15,9 +15,10 @@ import numpy as np
 from geomagnav.field import BlackoutWarning, CautionWarning
 from geomagnav.sim.mission import LegResult, MissionSpec
 
-__all__ = ["horizontal_gradient", "leg_diagnosis"]
+__all__ = ["anomaly_nt", "horizontal_gradient", "leg_diagnosis"]
 
 GRADIENT_STEP_M = 500.0  # half-width of the central differences
+ANOMALY_NT = 100.0  # a departure from the main field that the diagnosis names
 
 
 def horizontal_gradient(spec: MissionSpec, lat: float, lon: float) -> tuple[np.ndarray, float]:
@@ -41,18 +42,50 @@ def horizontal_gradient(spec: MissionSpec, lat: float, lon: float) -> tuple[np.n
     return s, math.degrees(math.atan2(weak_east, weak_north)) % 180.0
 
 
-def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float) -> list[str]:
+def anomaly_nt(spec: MissionSpec, lat, lon, year) -> np.ndarray:
+    """|B - B_m| (nT): how far the truth field's (Bx, By, Bz) departs from its main-field model
+    at the points (lat, lon) and decimal years ``year`` (anomalies and disturbances of eq 1);
+    zeros for a truth field without a separate main-field model."""
+    lat, lon, year = (np.array(v) for v in np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float))
+                                                                  for v in (lat, lon, year))))
+    model = getattr(spec.field, "model", None)
+    if model is None or not getattr(spec.field, "anomalies", ()):
+        return np.zeros(lat.shape)
+    alt = np.full(lat.shape, -spec.depth_m)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BlackoutWarning)
+        warnings.simplefilter("ignore", CautionWarning)
+        total = np.array(spec.field.xyz(lat, lon, alt, year), dtype=float)
+        main = np.array(model.xyz(lat, lon, alt, year), dtype=float)
+    return np.linalg.norm(total - main, axis=0)
+
+
+def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) -> list[str]:
     """One sentence per limit the leg met (empty if it arrived).
 
     - **weak gradient**: at the leg's start one move of ``move_km`` changes (Bx, By, Bz) by less,
       along the gradient's weakest direction, than the noise of the difference of two readings
       (√2 σ of the magnetometer's noisiest axis), so eq 6 cannot resolve that direction;
+    - **anomaly**: the truth field departs from the main field by more than `ANOMALY_NT` at the
+      leg's start, at its destination, or at a reading on ``path`` ((lat, lon, year) arrays of
+      the leg's readings);
     - **ambiguous signature**: the leg stopped (F <= ε, eq 10) but not within the arrival
       radius: the signature there lies within ε of the destination's.
     """
     if leg.arrived:
         return []
     why = []
+    ends = anomaly_nt(spec, [leg.origin[0], leg.destination[0]], [leg.origin[1], leg.destination[1]], spec.epoch)
+    for where, nt in zip(("start", "destination"), ends):
+        if nt > ANOMALY_NT:
+            why.append(f"anomaly at the {where}: the field there departs {nt:.0f} nT from the main field, so the "
+                       f"{'first readings' if where == 'start' else 'signature sought'} are not the main field's")
+    if path is not None and len(path[0]):
+        along = anomaly_nt(spec, *path)
+        if float(np.max(along)) > ANOMALY_NT:
+            why.append(f"anomaly on the way: at {int(np.sum(along > ANOMALY_NT))} of the leg's {along.size} readings "
+                       f"the field departs more than {ANOMALY_NT:.0f} nT from the main field (at most "
+                       f"{float(np.max(along)):.0f} nT), where the gradient is the anomaly's, not the main field's")
     noise = math.sqrt(2.0) * max(spec.magnetometer.noise)
     if noise > 0 and math.isfinite(move_km) and move_km > 0:
         s, weak = horizontal_gradient(spec, *leg.origin)

@@ -56,3 +56,23 @@ def test_a_run_record_says_why_each_leg_failed():
     assert len(noisy["why"]) == 1 and noisy["why"] == noisy["legs"][0]["why"]
     assert noisy["why"][0].startswith("weak gradient: at the leg's start the field changes 1.79 nT/km")
     assert record({})["why"] == []  # arrived
+
+
+def test_anomalies_at_the_endpoints_and_on_the_way_are_named():
+    import numpy as np
+
+    from geomagnav.experiments.run import result_record, run_scenario
+    from geomagnav.sim.diagnosis import anomaly_nt
+    from geomagnav.sim.scenario import load_scenario
+
+    clean, anomaly = load_scenario("paper-clean").spec, load_scenario("paper-anomaly").spec
+    assert anomaly_nt(clean, 21.7, 134.5, 2021.0).tolist() == [0.0]  # no anomaly: no departure
+    sc, result, seed = run_scenario(load_scenario("paper-anomaly"), "gradient-2d", 0)  # lost in the anomaly
+    record = result_record(sc, "gradient-2d", seed, result)
+    assert not record["arrived"] and any(w.startswith("anomaly on the way: at ") for w in record["why"])
+    t = result.trajectory
+    worst = int(np.argmax(anomaly_nt(anomaly, t["lat"], t["lon"], 2021.0)))
+    inside = (float(t["lat"][worst]), float(t["lon"][worst]))
+    assert anomaly_nt(anomaly, *inside, 2021.0)[0] > 100.0
+    why = leg_diagnosis(anomaly, _leg(origin=inside, destination=(20.8, 136.0)), 5.0)
+    assert [w.split(":")[0] for w in why] == ["anomaly at the start"]
