@@ -30,6 +30,7 @@ from geomagnav.learning.io import default_model_dir, load_model
 from geomagnav.learning.training import train_and_save
 from geomagnav.sim.scenario import load_scenario
 
+
 def trained(out: Path, seed: int, estimator: str, workers: int) -> Path:
     """The directory of the geomagnav preset trained with ``seed`` and ``estimator`` (trained now
     unless its sidecar there has this config)."""
@@ -41,11 +42,13 @@ def trained(out: Path, seed: int, estimator: str, workers: int) -> Path:
                        workers=workers)
     return directory
 
+
 def calibration_cell(directory: Path | None) -> str:
     """μ and σ² (deg, deg²) of the model's farthest distance band, and its handover distance."""
     em = load_model(directory, stem="model")[1].error_model
     _, mu, sigma2, _ = em.bands[-1] if em.bands else (None, em.mu, em.sigma2, em.n)
     return f"{mu:.1f}, {sigma2:.0f}; {em.handover_km:.0f} km"
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -81,6 +84,7 @@ def main() -> None:
     for r in rows:
         print("| " + " | ".join(r) + " |")
     print(f"\n{time.perf_counter() - t0:.0f} s; networks in {a.out}")
+
 
 if __name__ == "__main__":
     main()

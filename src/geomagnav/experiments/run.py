@@ -15,7 +15,7 @@ from tqdm import tqdm
 
 from geomagnav.core import fileio
 from geomagnav.sim.scenario import Scenario, load_scenario, warn_zone
-from geomagnav.field import BlackoutWarning, CautionWarning
+from geomagnav.field import zone_warnings_silenced
 from geomagnav.learning.domain import DomainWarning, domain_warnings
 from geomagnav.sim import MissionResult, mission_generators, run_mission, step_length_m
 from geomagnav.sim.diagnosis import leg_diagnosis
@@ -40,9 +40,7 @@ def run_scenario(scenario: Scenario | str | Path, method: str, seed: int | None 
     navigator = sc.navigator(method, rngs["navigator"])
     for note in domain_notes(sc, method, navigator) if warn_domain else ():
         warnings.warn(f"{sc.source}: {note}", DomainWarning, stacklevel=2)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", BlackoutWarning)
-        warnings.simplefilter("ignore", CautionWarning)
+    with zone_warnings_silenced():  # `warn_zone` below warns once for the run
         deadline = None if max_seconds is None else time.monotonic() + max_seconds
         with tqdm(total=sc.spec.max_iterations * len(sc.spec.waypoints), desc=f"{sc.name} · {method}",
                   unit="move", disable=None if progress else True, leave=False) as bar:

@@ -17,6 +17,7 @@ from geomagnav.field.models import (
     MainFieldModel,
     available_models,
     get_model,
+    zone_warnings_silenced,
 )
 
 __all__ = [
@@ -29,6 +30,7 @@ __all__ = [
     "available_models",
     "BlackoutWarning",
     "CautionWarning",
+    "zone_warnings_silenced",
     "Anomaly",
     "PeaksAnomaly",
     "DipoleAnomaly",

@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 import warnings
 from abc import ABC, abstractmethod
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -69,6 +71,17 @@ def warn_horizontal_intensity(H: Any) -> None:
         category, limit, text = _ZONE_WARNINGS[level]
         h_min = float(np.min(H))
         warnings.warn(f"H = {h_min:.0f} nT < {limit:.0f} nT: {text}", category, stacklevel=3)
+
+
+@contextmanager
+def zone_warnings_silenced() -> Iterator[None]:
+    """Silence BlackoutWarning and CautionWarning inside the block: for field readings that are
+    not a user's mission (survey and calibration legs, diagnoses) or whose zones the caller
+    reports once itself."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BlackoutWarning)
+        warnings.simplefilter("ignore", CautionWarning)
+        yield
 
 
 def _flat(a: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:

@@ -15,14 +15,13 @@ import sysconfig
 import time
 import warnings
 from collections.abc import Callable
-from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from geomagnav.core.errors import ConfigError
 from geomagnav.core.workers import default_workers, process_pool
-from geomagnav.field import BlackoutWarning, CautionWarning
+from geomagnav.field import zone_warnings_silenced
 from geomagnav.field.field import GeomagneticField
 from geomagnav.learning.calibration import ErrorModel, fit_error_mle
 from geomagnav.learning.config import REGION_FREE, TrainingConfig
@@ -197,16 +196,6 @@ def leg_spec(spec: MissionSpec, a, b, legs: str = "pairs", **changes) -> Mission
     return replace(spec, start=a, waypoints=(b,), projection=leg_projection(a, b, spec.projection, legs), **changes)
 
 
-@contextmanager
-def _survey_field():
-    """Silence NOAA's caution/blackout warnings for the readings of a survey or calibration leg:
-    a survey leg's course excursions may graze a caution zone, which is data, not a user's mission."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", BlackoutWarning)
-        warnings.simplefilter("ignore", CautionWarning)
-        yield
-
-
 def _survey_workers(requested: int | None) -> int:
     """Worker processes for the survey legs: `default_workers`, or 1 without fork."""
     import multiprocessing as mp
@@ -216,7 +205,7 @@ def _survey_workers(requested: int | None) -> int:
 
 def _fly_survey_leg(data, spec: MissionSpec, seed: int) -> LegRecords:
     gens = mission_generators(seed)
-    with _survey_field():
+    with zone_warnings_silenced():  # a survey leg's excursions may graze a caution zone: data, not a mission
         result = run_mission(spec, SurveyNavigator(data.excursion_deg, data.excursion_corr, gens["navigator"]),
                              generators=gens)
     a, b = spec.start, spec.waypoints[0]
@@ -268,7 +257,7 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
             nav = cls(cls.Params(fixed_eta=1.0, calibration_window=window, probes="north-east"), gens["navigator"],
                       predictor=predictor)
             leg = leg_spec(spec, a, b, legs, epsilon=spec.epsilon[:1])
-            with _survey_field():
+            with zone_warnings_silenced():
                 result = run_mission(leg, nav, generators=gens)
             if (result.reached or not reached_only) and "diag_error" in result.trajectory:  # absent: leg < T steps
                 errors.append(result.trajectory["diag_error"])

@@ -8,11 +8,11 @@ the leg met. Field values in nT, distances in km, bearings in degrees clockwise 
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 
-from geomagnav.field import BlackoutWarning, CautionWarning
+from geomagnav.field import zone_warnings_silenced
+from geomagnav.field.anomalies import sum_delta_xyz
 from geomagnav.sim.mission import LegResult, MissionSpec
 
 __all__ = ["anomaly_nt", "horizontal_gradient", "leg_diagnosis"]
@@ -27,16 +27,11 @@ def horizontal_gradient(spec: MissionSpec, lat: float, lon: float) -> tuple[np.n
     direction: the horizontal direction in which the vector field changes least."""
     proj, h = spec.projection, GRADIENT_STEP_M
     e0, n0 = proj.forward(lat, lon)
-
-    def vector(de: float, dn: float) -> np.ndarray:
-        la, lo = proj.inverse(e0 + de, n0 + dn)
-        with warnings.catch_warnings():  # the run has warned of NOAA's zones once already
-            warnings.simplefilter("ignore", BlackoutWarning)
-            warnings.simplefilter("ignore", CautionWarning)
-            f = spec.field(la, lo, -spec.depth_m, spec.epoch)
-        return np.array([f.Bx, f.By, f.Bz], dtype=float)
-
-    J = np.column_stack([vector(0.0, h) - vector(0.0, -h), vector(h, 0.0) - vector(-h, 0.0)]) / (2.0 * h / 1000.0)
+    la, lo = proj.inverse(e0 + np.array([0.0, 0.0, h, -h]), n0 + np.array([h, -h, 0.0, 0.0]))  # N, S, E, W
+    with zone_warnings_silenced():  # the run has warned of NOAA's zones once already
+        f = spec.field(la, lo, -spec.depth_m, spec.epoch)
+    B = np.array([f.Bx, f.By, f.Bz], dtype=float)  # (3, 4)
+    J = np.column_stack([B[:, 0] - B[:, 1], B[:, 2] - B[:, 3]]) / (2.0 * h / 1000.0)
     _, s, vt = np.linalg.svd(J)
     weak_north, weak_east = vt[-1]
     return s, math.degrees(math.atan2(weak_east, weak_north)) % 180.0
@@ -45,19 +40,14 @@ def horizontal_gradient(spec: MissionSpec, lat: float, lon: float) -> tuple[np.n
 def anomaly_nt(spec: MissionSpec, lat, lon, year) -> np.ndarray:
     """|B - B_m| (nT): how far the truth field's (Bx, By, Bz) departs from its main-field model
     at the points (lat, lon) and decimal years ``year`` (anomalies and disturbances of eq 1);
-    zeros for a truth field without a separate main-field model."""
+    zeros for a truth field without any."""
     lat, lon, year = (np.array(v) for v in np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float))
                                                                   for v in (lat, lon, year))))
-    model = getattr(spec.field, "model", None)
-    if model is None or not getattr(spec.field, "anomalies", ()):
+    anomalies = getattr(spec.field, "anomalies", ())
+    if not anomalies:
         return np.zeros(lat.shape)
-    alt = np.full(lat.shape, -spec.depth_m)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", BlackoutWarning)
-        warnings.simplefilter("ignore", CautionWarning)
-        total = np.array(spec.field.xyz(lat, lon, alt, year), dtype=float)
-        main = np.array(model.xyz(lat, lon, alt, year), dtype=float)
-    return np.linalg.norm(total - main, axis=0)
+    delta = sum_delta_xyz(anomalies, lat, lon, np.full(lat.shape, -spec.depth_m), year)
+    return np.linalg.norm(np.array(delta, dtype=float).reshape(3, -1), axis=0).reshape(lat.shape)
 
 
 def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) -> list[str]:

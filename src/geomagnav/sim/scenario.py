@@ -31,7 +31,7 @@ from geomagnav.field.anomalies import ExternalDisturbance
 from geomagnav.field.anomalies import MIN_BOX_DEG, AnomalyConfig, shipped_anomaly_files
 from geomagnav.field.elements import ELEMENT_NAMES
 from geomagnav.field.models import (BLACKOUT_H_NT, CAUTION_H_NT, BlackoutWarning, CautionWarning,
-                                    horizontal_intensity_warning)
+                                    horizontal_intensity_warning, zone_warnings_silenced)
 from geomagnav.geo import UTMProjection
 from geomagnav.geo.utm import utm_zone
 from geomagnav.core.registry import available_navigators, get_navigator, navigator_class
@@ -428,9 +428,7 @@ class Scenario:
                 current=OceanCurrent(c.current.kind, c.current.north_mps, c.current.east_mps,
                                      c.current.sigma_mps, c.current.correlation_h),
             )
-            with warnings.catch_warnings():  # the route's check below names the scenario
-                warnings.simplefilter("ignore", BlackoutWarning)
-                warnings.simplefilter("ignore", CautionWarning)
+            with zone_warnings_silenced():  # the route's check below names the scenario
                 self.spec.signature(*self.spec.start)
             self.route = route_points(self.projection, [self.spec.start, *self.spec.waypoints])
             self.route_h_nt()
