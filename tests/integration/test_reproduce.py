@@ -37,7 +37,7 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     first = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
                       progress=False, world_missions=2, crust_seeds=1)
     tables = ["targets", "table1", "table2", "table1-seeds", "table2-seeds", "multi",
-              "world-robustness", "world-robustness-fields", "crust", "crust-gradients"]
+              "world-robustness", "world-robustness-fields", "world-robustness-why", "crust", "crust-gradients"]
     names = {p.name for p in (out / "tables").iterdir()}
     assert names == {f"{t}.{e}" for t in tables for e in ("md", "csv")}
     fig_ids = [f.id for f in first.figures]
@@ -60,6 +60,8 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     world = (out / "tables" / "world-robustness.md").read_text()
     assert "beyond the paper, 2 missions" in world and "| paper | Attention-DR (geomagnav) | 1 |" in world
     assert "| north-atlantic | Evolutionary | 1 |" in world and "| all | 2-D approach | 2 |" in world
+    why = (out / "tables" / "world-robustness-why.md").read_text()
+    assert "| with anomalies | Attention-DR (geomagnav) | " in why and "No limit of the field" in why
     rec = json.loads(run_files[0].read_text())
     assert {"seed", "config_hash", "version", "code"} <= set(rec["provenance"])
     targets = (out / "tables" / "targets.md").read_text()

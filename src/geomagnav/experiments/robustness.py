@@ -47,6 +47,8 @@ south-atlantic, indian, north-pacific-west, north-pacific-east, south-pacific), 
 
 Reported per region and method and per truth-field group ("training field" or "other
 model/epoch") and method, with the controls; `WORLD_METHODS` by default, oracle included.
+Either set also counts, per method, why the missions that did not arrive failed (`why_table`,
+from each run's ``why``).
 
 ``--crust`` (`with_crust`) adds the real crust, NOAA's WMMHR2025 degrees 16-133
 (`geomagnav.field.anomalies.CrustAnomaly`, everywhere, on any main field), to every mission of
@@ -76,6 +78,7 @@ from geomagnav.experiments.stats import as_float, success_rate, summarize
 from geomagnav.experiments.executor import Task, check_backend, resolve_mission, run_tasks
 from geomagnav.experiments.tables import Table, method_label
 from geomagnav.field.anomalies import HOURS_PER_YEAR
+from geomagnav.sim.diagnosis import REASONS, reason_of
 
 REGION_LAT = (20.0, 30.0)
 REGION_LON = (130.0, 140.0)
@@ -385,6 +388,30 @@ def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[fl
     return by_region, by_field
 
 
+def why_table(results: dict[str, list[dict[str, Any]]], name: str, title: str,
+              control: dict[str, list[dict[str, Any]]] | None = None) -> Table:
+    """Per method (and, with ``control``, again on the missions without their anomalies), the
+    missions that did not arrive and, for each of `geomagnav.sim.diagnosis`'s `REASONS`, how
+    many of them name it in their ``why`` (a mission naming several counts under each)."""
+    rows = []
+    for label, group in (("with anomalies", results), ("without anomalies", control or {})):
+        for m, recs in group.items():
+            failed = [r for r in recs if not r.get("arrived")]
+            kinds = [{reason_of(w) for w in r.get("why", ())} for r in failed]
+            rows.append((label, method_label(m), f"{len(failed)}/{len(recs)}",
+                         *(str(sum(k in ks for ks in kinds)) for k in REASONS)))
+    return Table(f"{name}-why", f"{title}: why the missions that did not arrive failed",
+                 ("Missions", "Method", "Not arrived", *(k[0].upper() + k[1:] for k in REASONS)), tuple(rows),
+                 ("Told from the truth field after each run (`geomagnav.sim.diagnosis`): an anomaly is "
+                  "a departure of more than 100 nT from the main field at the start, the destination "
+                  "or a reading on the way; a weak gradient, one a cruise move cannot resolve through "
+                  "the magnetometer's noise; an ambiguous signature, a stop (F <= ε) short of the "
+                  "arrival radius; no limit of the field, none of these, so the navigator's own "
+                  "headings failed. A mission naming several reasons counts under each.", ARRIVED_NOTE,
+                  *(("Without anomalies: the same missions with their made-up anomalies removed (the "
+                     "controls).",) if control else ())))
+
+
 def plot_robustness(path: Path, results: dict[str, list[dict[str, Any]]], straight: Sequence[float],
                     control: dict[str, list[dict[str, Any]]] | None = None) -> Path:
     """Success rate (with Wilson CI; hatched: without the anomalies) and the distribution of the
@@ -521,7 +548,8 @@ def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
     without their made-up anomalies), and write the tables and the figure: ``robustness.*`` for
     the paper's region, ``robustness-world.*`` and ``robustness-world-fields.*`` for ``world``;
     with ``crust`` (every mission over the real crust, `with_crust`) ``robustness-crust.*``,
-    ``robustness-world-crust.*`` and ``robustness-world-crust-fields.*``."""
+    ``robustness-world-crust.*`` and ``robustness-world-crust-fields.*``; each with its
+    ``-why`` table (`why_table`)."""
     from geomagnav.experiments.reproduce import LEARNED, ensure_model
 
     if missions < 1:
@@ -537,11 +565,14 @@ def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
                         workers=workers, scheduler=scheduler, progress=progress)
     suffix = CRUST_SUFFIX if crust else ""
     if regions == "paper":
-        tables = [robustness_table(per[""], straight, per.get("-control"), crust)]
+        tables = [robustness_table(per[""], straight, per.get("-control"), crust),
+                  why_table(per[""], f"robustness{suffix}", "Robustness" + _crust_title(crust),
+                            per.get("-control"))]
         fig = plot_robustness(root / f"robustness{suffix}.png", per[""], straight, per.get("-control"))
     else:
-        tables = list(world_tables(per[""], straight, docs, per.get("-control"),
-                                   f"robustness-world{suffix}"))
+        tables = [*world_tables(per[""], straight, docs, per.get("-control"), f"robustness-world{suffix}"),
+                  why_table(per[""], f"robustness-world{suffix}", "World robustness" + _crust_title(crust),
+                            per.get("-control"))]
         fig = plot_world(root / f"robustness-world{suffix}.png", per[""], docs)
     for table in tables:
         fileio.atomic_write_text(root / f"{table.name}.md", table.markdown())
@@ -554,8 +585,8 @@ def world_report(root: Path, missions: int, seed: int, methods: Sequence[str], m
                  scheduler: str | None = None, progress: bool = True) -> tuple[list[Table], list[Any]]:
     """The world robustness section of ``geomagnav reproduce``: ``missions`` world missions flown
     by the `WORLD_METHODS` among ``methods`` (without the controls, which would double its time),
-    into ``root`` (missions/, runs/, tables/, figures/); returns its two tables and one figure
-    (`report.Figure`)."""
+    into ``root`` (missions/, runs/, tables/, figures/); returns its three tables (per region, per
+    truth field, why the failures failed) and one figure (`report.Figure`)."""
     from geomagnav.experiments.report import Figure
 
     chosen = [m for m in WORLD_METHODS if m in methods]
@@ -565,7 +596,8 @@ def world_report(root: Path, missions: int, seed: int, methods: Sequence[str], m
     label = (f"beyond the paper, {missions} missions of seed {seed}; `geomagnav bench robustness "
              f"--regions world` flies 100 and their controls")
     tables = [Table(t.name, f"{t.title}; {label}", t.header, t.rows, t.notes)
-              for t in world_tables(per[""], straight, docs, None, "world-robustness")]
+              for t in (*world_tables(per[""], straight, docs, None, "world-robustness"),
+                        why_table(per[""], "world-robustness", "World robustness"))]
     for t in tables:
         fileio.atomic_write_text(root / "tables" / f"{t.name}.md", t.markdown())
         fileio.atomic_write_text(root / "tables" / f"{t.name}.csv", t.csv())

@@ -8,6 +8,7 @@ the leg met. Field values in nT, distances in km, bearings in degrees clockwise 
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
@@ -15,10 +16,13 @@ from geomagnav.field import zone_warnings_silenced
 from geomagnav.field.anomalies import sum_delta_xyz
 from geomagnav.sim.mission import LegResult, MissionSpec
 
-__all__ = ["anomaly_nt", "horizontal_gradient", "leg_diagnosis"]
+__all__ = ["REASONS", "anomaly_nt", "horizontal_gradient", "leg_diagnosis", "reason_of"]
 
 GRADIENT_STEP_M = 500.0  # half-width of the central differences
 ANOMALY_NT = 100.0  # a departure from the main field that the diagnosis names
+# The kinds of sentence `leg_diagnosis` says, each the text before its first colon
+REASONS = ("anomaly at the start", "anomaly at the destination", "anomaly on the way", "weak gradient",
+           "ambiguous signature", "no limit of the field")
 
 
 def horizontal_gradient(spec: MissionSpec, lat: float, lon: float) -> tuple[np.ndarray, float]:
@@ -60,7 +64,9 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
       leg's start, at its destination, or at a reading on ``path`` ((lat, lon, year) arrays of
       the leg's readings);
     - **ambiguous signature**: the leg stopped (F <= ε, eq 10) but not within the arrival
-      radius: the signature there lies within ε of the destination's.
+      radius: the signature there lies within ε of the destination's;
+    - **no limit of the field**: none of the above applies, so the navigator itself went wrong;
+      the sentence says how the leg ended (its ``end_reason``).
     """
     if leg.arrived:
         return []
@@ -87,4 +93,17 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
     if leg.reached:
         why.append(f"ambiguous signature: F <= ε (eq 10) held {leg.miss_km:.1f} km from the destination, "
                    "where the field's signature lies within ε of the destination's")
+    if not why:
+        why.append(f"no limit of the field: the leg ended ({leg.end_reason}) after {leg.steps} steps, "
+                   f"{leg.miss_km:.1f} km from the destination, with the field regular and its gradient "
+                   "resolvable, so the navigator's own headings failed")
     return why
+
+
+def reason_of(sentence: str) -> str:
+    """The `REASONS` entry of one of `leg_diagnosis`'s sentences (a multi-leg run's ``leg N: ``
+    prefix allowed)."""
+    kind = re.sub(r"^leg \d+: ", "", sentence).split(":", 1)[0]
+    if kind not in REASONS:
+        raise ValueError(f"not a diagnosis: {sentence!r}")
+    return kind

@@ -34,6 +34,7 @@ from geomagnav.experiments.robustness import (
     run_robustness,
     truth_group,
     world_mission,
+    why_table,
     world_tables,
     write_missions,
 )
@@ -150,7 +151,8 @@ def test_missions_are_seeded_per_index_and_seed():
 def test_tiny_world_benchmark_writes_region_and_truth_field_tables(tmp_path):
     tables, fig = run_robustness(tmp_path, missions=7, methods=("gradient-2d", "oracle"),
                                  backend="serial", progress=False, regions="world")
-    by_region, by_field = tables
+    by_region, by_field, why = tables
+    assert why.name == "robustness-world-why" and [r[1] for r in why.rows] == ["2-D approach", "Oracle (truth)"] * 2
     assert fig.name == "robustness-world.png" and fig.read_bytes().startswith(PNG)
     assert [r[0] for r in by_region.rows] == [r for r in [*WORLD_REGIONS, "all"] for _ in range(2)]
     assert all(r[2] == "1" for r in by_region.rows[:-2]) and by_region.rows[-1][2] == "7"
@@ -181,6 +183,24 @@ def test_world_missions_over_the_crust_pair_with_the_plain_ones(docs):
     assert "(crust kept)" in by_region.header[-1] and "real crust" in by_region.title
     plain_table, _ = world_tables(results, [190.0] * 7, docs[:7], results, "w")
     assert CRUST_NOTE not in plain_table.notes and "(crust kept)" not in plain_table.header[-1]
+
+
+def test_the_why_table_counts_each_failed_mission_once_under_each_reason_it_names():
+    ok = {"arrived": True, "why": []}
+    storm = {"arrived": False, "why": ["anomaly on the way: at 3 of 40 readings", "anomaly at the destination: 200 nT",
+                                       "anomaly on the way: again, on leg 2"]}
+    multi = {"arrived": False, "why": ["leg 0: weak gradient: 0.4 nT/km", "leg 1: ambiguous signature: 41 km"]}
+    lost = {"arrived": False, "why": ["no limit of the field: the leg ended (max_iterations)"]}
+    table = why_table({"broyden": [ok, storm, multi, lost], "oracle": [ok, ok, ok, ok]}, "w", "World",
+                      {"broyden": [ok, ok, ok, lost], "oracle": [ok, ok, ok, ok]})
+    assert table.name == "w-why" and table.header[:4] == ("Missions", "Method", "Not arrived", "Anomaly at the start")
+    assert table.rows == (("with anomalies", "Broyden", "3/4", "0", "1", "1", "1", "1", "1"),
+                          ("with anomalies", "Oracle (truth)", "0/4", *"000000"),
+                          ("without anomalies", "Broyden", "1/4", *"000001"),
+                          ("without anomalies", "Oracle (truth)", "0/4", *"000000"))
+    assert len(why_table({"oracle": [ok]}, "w", "World").rows) == 1
+    with pytest.raises(ValueError, match="not a diagnosis"):
+        why_table({"broyden": [{"arrived": False, "why": ["lost at sea"]}]}, "w", "World")
 
 
 def test_random_missions_are_seeded_valid_scenarios(tmp_path):
@@ -218,14 +238,16 @@ def test_mission_files_without_the_crust_are_unchanged(tmp_path):
 
 
 def test_robustness_benchmark(tmp_path):
-    (table,), fig = run_robustness(tmp_path, missions=4, methods=("gradient-2d", "signature"),
-                                   backend="serial", progress=False)
+    (table, why), fig = run_robustness(tmp_path, missions=4, methods=("gradient-2d", "signature"),
+                                        backend="serial", progress=False)
     assert fig.read_bytes().startswith(PNG)
     assert [r[0] for r in table.rows] == ["2-D approach", "Signature"]
     assert all(r[1] == "4" and "%" in r[2] and "%" in r[6] for r in table.rows)
     runs = [json.loads(f.read_text())["result"] for f in (tmp_path / "runs").glob("*.json")]
     miss = [r["miss_km"] for r in runs if r["method"] == "gradient-2d" and "control" not in r["scenario"]]
     assert table.rows[0][5] == f"{np.median(miss):.1f}"
+    failed = [r for r in runs if r["method"] == "gradient-2d" and "control" not in r["scenario"] and not r["arrived"]]
+    assert why.rows[0][2] == f"{len(failed)}/4" and all(r["why"] for r in failed)
     assert len(list((tmp_path / "missions").glob("*.toml"))) == 8
     control = tomllib.loads((tmp_path / "missions" / "robust-0000-control.toml").read_text())
     full = tomllib.loads((tmp_path / "missions" / "robust-0000.toml").read_text())

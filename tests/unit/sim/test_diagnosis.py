@@ -1,4 +1,4 @@
-"""Why a leg did not arrive, from the truth: the weak-gradient and ambiguous-signature sentences."""
+"""Why a leg did not arrive, from the truth: each kind of sentence, and the run record that carries them."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import pytest
 
 from geomagnav.sim import LegResult, Magnetometer
-from geomagnav.sim.diagnosis import horizontal_gradient, leg_diagnosis
+from geomagnav.sim.diagnosis import horizontal_gradient, leg_diagnosis, reason_of
 
 
 def _leg(**kw) -> LegResult:
@@ -29,11 +29,15 @@ def test_the_gradient_of_the_linear_field_is_weakest_towards_the_east(small_miss
 
 def test_a_weak_gradient_is_named_only_where_one_move_cannot_see_it_through_the_noise(small_mission):
     quiet, noisy = small_mission(magnetometer=Magnetometer((1.0, 1.0, 1.0))), small_mission(magnetometer=Magnetometer((10.0, 10.0, 10.0)))
-    assert leg_diagnosis(quiet, _leg(), 5.0) == []  # 1.9 nT/km x 5 km = 9 nT > √2 nT
+    (why,) = leg_diagnosis(quiet, _leg(), 5.0)  # 1.9 nT/km x 5 km = 9 nT > √2 nT: no limit of the field
+    assert why == ("no limit of the field: the leg ended (max_iterations) after 150 steps, 50.0 km from the "
+                   "destination, with the field regular and its gradient resolvable, so the navigator's own "
+                   "headings failed")
     (why,) = leg_diagnosis(noisy, _leg(), 5.0)  # 9 nT < 14.1 nT
     assert why.startswith("weak gradient:") and "14.1 nT noise of two readings" in why and "eq 6" in why
     assert leg_diagnosis(noisy, _leg(arrived=True, miss_km=2.0), 5.0) == []  # an arrived leg needs no reason
-    assert leg_diagnosis(small_mission(), _leg(), 5.0) == []  # a noise-free magnetometer resolves any gradient
+    # a noise-free magnetometer resolves any gradient
+    assert [reason_of(w) for w in leg_diagnosis(small_mission(), _leg(), 5.0)] == ["no limit of the field"]
 
 
 def test_a_stop_short_of_the_destination_is_an_ambiguous_signature(small_mission):
@@ -51,7 +55,9 @@ def test_a_run_record_says_why_each_leg_failed():
         return result_record(sc, "gradient-2d", seed, result)
 
     cut = record({"mission.max_iterations": 3})
-    assert not cut["arrived"] and cut["why"] == cut["legs"][0]["why"] == []  # 1.8 nT/km x 5 km is resolved at 1 nT
+    # 1.8 nT/km x 5 km is resolved at 1 nT: the 3-step budget, not the field, ended it
+    assert not cut["arrived"] and cut["why"] == cut["legs"][0]["why"]
+    assert [reason_of(w) for w in cut["why"]] == ["no limit of the field"] and "(max_iterations) after 3 steps" in cut["why"][0]
     noisy = record({"mission.max_iterations": 3, "sensors.magnetometer_noise_nt": [10.0, 10.0, 10.0]})
     assert len(noisy["why"]) == 1 and noisy["why"] == noisy["legs"][0]["why"]
     assert noisy["why"][0].startswith("weak gradient: at the leg's start the field changes 1.79 nT/km")
