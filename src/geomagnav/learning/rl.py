@@ -394,6 +394,7 @@ def train_rl(cfg: RLTrainingConfig, out: str | Path, progress: bool = True, resu
     if cfg.algo == "distilled":
         return train_distilled(cfg, out, progress, resume, stem)
     import torch
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -416,6 +417,7 @@ def train_rl(cfg: RLTrainingConfig, out: str | Path, progress: bool = True, resu
             model = _new_model(cfg, venv, env_cfg)
         remaining = cfg.timesteps - model.num_timesteps
         cb = _progress_callback(cfg.timesteps, progress, cfg.checkpoint_every, ckpt_dir, cfg.algo == "td3-gradient")
+        model.set_logger(Logger(None, []))  # no output: SB3's default logger makes a folder in the temp dir
         if remaining > 0:
             model.learn(remaining, callback=cb, reset_num_timesteps=not resume or model.num_timesteps == 0)
     finally:

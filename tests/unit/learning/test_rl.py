@@ -49,10 +49,15 @@ def trained(tmp_path_factory):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("algo", sorted(TINY))
-def test_tiny_training_is_bitwise_reproducible(trained, tmp_path, algo):
+def test_tiny_training_is_bitwise_reproducible(trained, tmp_path, algo, monkeypatch):
+    import tempfile
+
     d, first = trained[algo]
-    second = rl.train_rl(rl.RLTrainingConfig.model_validate(TINY[algo]), tmp_path, progress=False)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "temp"))
+    (tmp_path / "temp").mkdir()
+    second = rl.train_rl(rl.RLTrainingConfig.model_validate(TINY[algo]), tmp_path / "out", progress=False)
     assert first.sha256 == second.sha256
+    assert list((tmp_path / "temp").iterdir()) == []  # no SB3-* log folder left in the temp dir
     assert first.timesteps == TINY[algo]["timesteps"]
 
 
