@@ -28,7 +28,8 @@ from geomagnav.experiments.run import run_scenario
 from geomagnav.sim.scenario import load_scenario
 from geomagnav.learning.config import load_training_config
 from geomagnav.learning.io import default_model_dir
-from geomagnav.learning.training import train_and_save
+from geomagnav.learning.navigators import PAPER_STEM
+from geomagnav.learning.training import recalibrate, train_and_save
 
 PAPER = ("paper-clean", "paper-anomaly", "paper-multi")
 BROYDEN = {"gradient_components": ["Bx", "By", "Bz", "D", "I"], "gradient_update": "broyden",
@@ -54,6 +55,10 @@ def trained(out: Path) -> dict[str, str]:
             train_and_save(cfg, load_scenario(cfg.data.base_scenario).spec, d, ablation=False, progress=False)
             print(f"trained rung {name} in {time.perf_counter() - t0:.0f} s")
         dirs[name] = str(d)
+    # the printed network with its eq 33-34 refitted on legs flown by the Broyden θ' it steers with
+    if not (out / "broyden" / "model-paper.json").exists():
+        recalibrate(default_model_dir(), PAPER_STEM, out / "broyden", "attention-dr")
+    dirs["broyden"] = str(out / "broyden")
     return dirs
 
 
@@ -62,7 +67,7 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
     printed = {"model": str(default_model_dir())}
     step = {**printed, "prediction": "step"}
     one_sided = {**step, "one_sided": True}
-    broyden = {**one_sided, **BROYDEN}
+    broyden = {**one_sided, **BROYDEN, "model": dirs["broyden"]}
     learned = {k: v for k, v in broyden.items() if k != "model"} | {"trust_gate": False}
     return [
         ("as printed (eq 18-22 inputs, heading target, (D, I) secant θ', window prediction, eq 34 two-sided)",

@@ -19,9 +19,10 @@ from geomagnav.sim.scenario import load_scenario
 
 
 def test_robustness_benchmark_over_the_crust_keeps_it_in_the_control(tmp_path):
-    (table,), fig = run_robustness(tmp_path, missions=2, methods=("oracle",), backend="serial",
-                                   progress=False, crust=True)
+    (table, why), fig = run_robustness(tmp_path, missions=2, methods=("oracle",), backend="serial",
+                                        progress=False, crust=True)
     assert table.name == "robustness-crust" and fig.name == "robustness-crust.png"
+    assert why.name == "robustness-crust-why" and "over the real crust" in why.title
     assert CRUST_NOTE in table.notes and table.header[-1].startswith("Success without the anomalies (crust kept)")
     assert (tmp_path / "robustness-crust.md").read_text() == table.markdown()
     crust = {"type": "crust", "source": "wmmhr2025", "degrees": [16, 133]}

@@ -145,6 +145,10 @@ class TrainingConfig(_Strict):
         "normal MLE as printed (mean, mean squared deviation); \"robust\", the median and (1.4826·MAD)², "
         "the same parameters for normal errors, but not inflated by a few legs whose θ' and θ̄ disagree")
     calibration_legs: int = Field(default=20, ge=1, description="legs flown to fit eq 33-34")
+    calibration_navigator: Literal["attention-dr", "attention-dr-paper"] = Field(
+        default="attention-dr", description="the navigator whose θ' (eq 5-7) and prediction schedule the "
+        "calibration legs fly with η = 1, so that eq 33-34 are fitted in the regime the model is flown in "
+        "(\"attention-dr-paper\": (D, I) by eq 6's secant, a prediction every T steps)")
     calibration_routes: Literal["validation", "region"] = Field(  # of the network; hold-course: validation
         default="region", description="the validation split's legs, or fresh random legs anywhere in the "
         "region (the excluded boxes included: the calibration flies the anomaly-free field)")

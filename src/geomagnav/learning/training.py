@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
+from pydantic import ValidationError
 
 from geomagnav.core.errors import ConfigError
 from geomagnav.core.workers import default_workers, process_pool
@@ -25,15 +26,15 @@ from geomagnav.field import zone_warnings_silenced
 from geomagnav.field.field import GeomagneticField
 from geomagnav.learning.calibration import ErrorModel, fit_error_mle
 from geomagnav.learning.config import REGION_FREE, TrainingConfig
-from geomagnav.learning.io import TrainingDomain
+from geomagnav.learning.io import ModelMeta, TrainingDomain
 from geomagnav.learning.data import (LegRecords, SurveyNavigator, data_hash, leg_projection, make_windows,
                                      records_from_trajectory, sample_legs, split_missions, to_anchor_frame)
 from geomagnav.navigators.gradient import GradientHeadingEstimator
 from geomagnav.sim.mission import MissionSpec, mission_generators, run_mission
 from geomagnav.sim.observation import Destination
 
-__all__ = ["CompileWarning", "TrainResult", "generate_legs", "train", "set_determinism", "fit_calibrations",
-           "network_configs", "train_and_save"]
+__all__ = ["CompileWarning", "TrainResult", "generate_legs", "train", "set_determinism", "fit_calibrations", "calibrate",
+           "recalibrate", "network_configs", "train_and_save"]
 
 
 @dataclass(frozen=True)
@@ -238,18 +239,23 @@ def _leg_records(traj: dict, features, dest: Destination, signature, dest_utm) -
 
 def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: bool, window: int,
                      reached_only: bool = False, bands_km=(), hold_legs_ab=None, legs: str = "pairs",
-                     estimator: str = "mle") -> tuple[ErrorModel, ErrorModel]:
+                     estimator: str = "mle", navigator: str = "attention-dr", hold: bool = True
+                     ) -> tuple[ErrorModel, ErrorModel | None]:
     """Error models N(μ, σ²) of eq 33-34 in the regime they are used: each leg is flown in the
     anomaly-free field with η ≡ 1 (steering θ', as where the field is regular) while the
     predictor watches; e of eq 33 is recorded at every step (``reached_only``: only on the
     legs that reach, where θ' itself works), with the predicted distance to go for the
-    ``bands_km`` fit, by ``estimator`` (`fit_error_mle`). Returns the models of the network (attention-dr, on ``legs_ab``) and of the
-    hold-course predictor (mle-gate, one band, on ``hold_legs_ab``, default ``legs_ab``)."""
-    from geomagnav.learning.navigators import AttentionDR, MLEGate, Predictor
+    ``bands_km`` fit, by ``estimator`` (`fit_error_mle`). Returns the models of the network (flown
+    by ``navigator``, with its own θ' and prediction schedule, on ``legs_ab``) and of the
+    hold-course predictor (mle-gate, one band, on ``hold_legs_ab``, default ``legs_ab``; None
+    without ``hold``)."""
+    from geomagnav.learning.navigators import AttentionDR, AttentionDRPaper, MLEGate, Predictor
 
+    network = {c.name: c for c in (AttentionDR, AttentionDRPaper)}[navigator]
     predictor = Predictor(model, meta)
     fits = []
-    for cls, legs in ((AttentionDR, legs_ab), (MLEGate, legs_ab if hold_legs_ab is None else hold_legs_ab)):
+    runs = [(network, legs_ab), (MLEGate, legs_ab if hold_legs_ab is None else hold_legs_ab)][:2 if hold else 1]
+    for cls, legs in runs:
         errors, togo, miss = [], [], []
         for (a, b), seed in zip(legs, seeds):
             gens = mission_generators(int(seed))
@@ -272,7 +278,48 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
         handover = float(np.percentile(miss_km[np.isfinite(miss_km)], 90)) if banded and np.isfinite(miss_km).any() else 0.0
         fits.append(fit_error_mle(np.concatenate(errors), one_sided, togo_km=np.concatenate(togo),
                                   edges_km=bands, handover_km=handover, estimator=estimator))
-    return fits[0], fits[1]
+    return fits[0], fits[1] if hold else None
+
+
+def calibrate(model, meta, cfg: TrainingConfig, base_spec: MissionSpec, hold_legs_ab=None,
+              hold: bool = True) -> tuple[ErrorModel, ErrorModel | None]:
+    """Eq 33-34 of a fitted network under ``cfg``'s ``calibration_*`` settings: its legs
+    (``calibration_routes = "region"``: fresh legs anywhere in the training region, seeded by
+    ``cfg.seed``; ``"validation"``: ``hold_legs_ab``) flown in ``base_spec``'s anomaly-free field
+    (`fit_calibrations`); the hold-course model on ``hold_legs_ab``."""
+    if cfg.calibration_routes == "region":  # the network's error off its training routes; hold-course has none
+        cal_cfg = cfg.model_copy(update={"data": cfg.data.model_copy(update={"exclude": (), "n_missions": cfg.calibration_legs})})
+        cal_legs = sample_legs(cal_cfg, base_spec.projection, np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA2])),
+                               base_spec.field, base_spec.epoch)
+    elif hold_legs_ab is None:
+        raise ConfigError("calibration_routes = 'validation' needs the survey's validation legs, which a model file "
+                          "does not keep: retrain instead")
+    else:
+        cal_legs = hold_legs_ab
+    cal_seeds = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA1])).integers(0, 2**31 - 1, len(cal_legs))
+    return fit_calibrations(model, meta, anomaly_free(base_spec), cal_legs, cal_seeds, cfg.calibration_one_sided,
+                            cfg.calibration_window or cfg.window, cfg.calibration_reached_only,
+                            cfg.calibration_bands_km, hold_legs_ab, cfg.data.legs, cfg.calibration_estimator,
+                            cfg.calibration_navigator, hold)
+
+
+def recalibrate(directory, stem: str, out, navigator: str) -> ModelMeta:
+    """Refit the network's eq 33-34 of the saved model ``stem`` in ``directory`` on legs flown by
+    another calibration ``navigator`` (`TrainingConfig.calibration_navigator`), and save it as
+    ``stem`` in ``out``: the weights, the data hash and the hold-course model (flown by mle-gate
+    whatever the navigator) are kept, so the result equals a training with that navigator."""
+    from geomagnav.learning.io import load_model, save_model
+    from geomagnav.sim.scenario import load_scenario
+
+    model, meta = load_model(directory, stem=stem)
+    try:
+        cfg = TrainingConfig.model_validate({**meta.config.model_dump(), "calibration_navigator": navigator})
+    except ValidationError as e:
+        raise ConfigError(f"calibration navigator {navigator!r}: {e.errors()[0]['msg']}") from None
+    err_net, _ = calibrate(model, meta, cfg, load_scenario(cfg.data.base_scenario).spec, hold=False)
+    meta = replace(meta, config=cfg, error_model=err_net)
+    save_model(out, model, meta, stem=stem)
+    return meta
 
 
 def _targets(cfg: TrainingConfig, w):
@@ -347,7 +394,7 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     import torch
     from tqdm import tqdm
 
-    from geomagnav.learning.io import ModelMeta, package_version
+    from geomagnav.learning.io import package_version
     from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit, masked_mse
 
     t0 = time.perf_counter()
@@ -422,17 +469,7 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
                      error_model=ErrorModel(0.0, 1.0, 0), config=cfg,
                      data_hash=data_hash(legs), package_version=package_version(),
                      input_min=seen.min(axis=0), input_max=seen.max(axis=0), domain=training_domain(cfg, base_spec))
-    val_legs = [legs[i].leg for i in val[: cfg.calibration_legs]]
-    cal_legs = val_legs
-    if cfg.calibration_routes == "region":  # the network's error off its training routes; hold-course has none
-        cal_cfg = cfg.model_copy(update={"data": cfg.data.model_copy(update={"exclude": (), "n_missions": cfg.calibration_legs})})
-        cal_legs = sample_legs(cal_cfg, base_spec.projection, np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA2])),
-                               base_spec.field, base_spec.epoch)
-    cal_seeds = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0xCA1])).integers(0, 2**31 - 1, len(cal_legs))
-    err_net, err_hold = fit_calibrations(model, meta, anomaly_free(base_spec), cal_legs,
-                                         cal_seeds, cfg.calibration_one_sided, cfg.calibration_window or T,
-                                         cfg.calibration_reached_only, cfg.calibration_bands_km, val_legs, cfg.data.legs,
-                                         cfg.calibration_estimator)
+    err_net, err_hold = calibrate(model, meta, cfg, base_spec, [legs[i].leg for i in val[: cfg.calibration_legs]])
     t_cal = time.perf_counter()
     test_loss, test_deg, _, _ = _evaluate(model, cfg, norm(w_test), w_test)
     w_step = windows(test, stride=1)  # every navigation step's window (stride 1)

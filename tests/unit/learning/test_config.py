@@ -15,6 +15,7 @@ from geomagnav.learning.config import (
     load_training_config,
     training_presets,
 )
+from geomagnav.learning.io import load_model
 
 from helpers.config_edits import MORE, all_finite, edit_failures, load_edited, mutations
 
@@ -65,6 +66,8 @@ def test_the_geomagnav_preset_writes_out_the_defaults_and_the_paper_preset_is_eq
     assert paper.data.features == ("dr", "sig") and paper.data.signature == ("D", "I")  # eq 18-20
     assert paper.target == "heading" and paper.heading_inputs and not paper.data.pad  # eq 21-22
     assert not paper.calibration_one_sided and paper.frame == "north-east"  # eq 34 as printed
+    assert paper.calibration_navigator == "attention-dr-paper"  # eq 33-34 fitted on the printed θ'
+    assert load_model(stem="model-paper")[1].config == paper  # the shipped model is the preset's
     assert (paper.window, paper.hidden, paper.batch_size, paper.epochs) == (20, 20, 20, 50)
 
 

@@ -71,6 +71,28 @@ def test_hold_course_calibration_flies_its_own_legs(tiny_config, base_spec, tiny
     assert hold_b.n != hold_a.n  # the hold-course gate on its own legs
 
 
+def test_a_recalibrated_model_equals_one_trained_with_that_calibration_navigator(tiny_config, base_spec, tiny_legs,
+                                                                                  tiny_result, tmp_path):
+    from geomagnav.core.errors import ConfigError
+    from geomagnav.learning.io import load_model, save_model
+    from geomagnav.learning.training import recalibrate
+
+    assert tiny_result.meta.config.calibration_navigator == "attention-dr"
+    save_model(tmp_path / "a", tiny_result.model, tiny_result.meta)
+    meta = recalibrate(tmp_path / "a", "model", tmp_path / "b", "attention-dr-paper")
+    printed = train(tiny_config.model_copy(update={"calibration_navigator": "attention-dr-paper"}), base_spec,
+                    progress=False, legs=list(tiny_legs))
+    assert meta.config == printed.meta.config
+    assert meta.error_model == printed.meta.error_model != tiny_result.meta.error_model  # its own θ' gives its own e
+    assert meta.hold_error_model == printed.meta.hold_error_model == tiny_result.meta.hold_error_model
+    model, saved = load_model(tmp_path / "b")
+    assert saved.error_model == meta.error_model and saved.data_hash == tiny_result.meta.data_hash
+    for k, v in model.state_dict().items():
+        assert torch.equal(v, printed.model.state_dict()[k]), k
+    with pytest.raises(ConfigError, match="calibration navigator 'nope'"):
+        recalibrate(tmp_path / "a", "model", tmp_path / "c", "nope")
+
+
 def test_a_padded_batch_has_the_loss_and_gradients_of_the_unpadded_one():
     from geomagnav.learning.ta_lstm import TALSTM, masked_mse
     from geomagnav.learning.training import _padded
