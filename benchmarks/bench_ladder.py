@@ -2,7 +2,9 @@
 
 Each rung adds one departure from the printed method to the rung before it; the rungs that
 change the network's training are trained here (cached in ``--out``), the others change only
-the navigator's settings. Every rung flies the paper's scenarios (seeds 0..``--seeds``-1) and the
+the navigator's settings; the rung that changes θ' to the Broyden update also refits the printed
+network's eq 33-34 on legs flown with it (`geomagnav.learning.training.recalibrate`, cached), so
+that every gate is fitted on the heading it fuses. Every rung flies the paper's scenarios (seeds 0..``--seeds``-1) and the
 first ``--missions`` missions of ``geomagnav bench robustness --regions world`` (seed 0). Prints
 one Markdown table: success, steps and km at seed 0, and the world success and median km over
 the straight line.

@@ -1,4 +1,4 @@
-"""benchmarks/bench_probes.py and bench_training_runs.py: their settings, caches and table cells."""
+"""benchmarks/bench_probes.py, bench_training_runs.py and bench_ladder.py: their settings, caches and table cells."""
 
 
 def _load(repo, name: str):
@@ -57,3 +57,17 @@ def test_training_runs_benchmark_reads_the_far_band_and_the_handover(repo):
     em = load_model(None, stem="model")[1].error_model
     _, mu, sigma2, _ = em.bands[-1]
     assert _load(repo, "bench_training_runs").calibration_cell(default_model_dir()) == f"{mu:.1f}, {sigma2:.0f}; {em.handover_km:.0f} km"
+
+
+def test_ladder_rungs_fly_each_network_with_a_gate_fitted_on_the_heading_it_steers(repo):
+    from geomagnav.learning.io import default_model_dir
+    from geomagnav.learning.navigators import LearnedParams, PaperParams
+
+    bench = _load(repo, "bench_ladder")
+    dirs = {name: f"/models/{name}" for name in ("inputs", "no-headings", "world", "broyden")}
+    rungs = bench.rungs(dirs)
+    assert [r[1] for r in rungs] == ["attention-dr-paper"] * 4 + ["attention-dr"] * 5
+    assert [r[2].get("model") for r in rungs[:4]] == [str(default_model_dir())] * 3 + ["/models/broyden"]
+    assert rungs[3][2]["gradient_update"] == "broyden" and rungs[-1][2] == {}
+    for _, method, params in rungs:  # every rung is a valid [methods.<method>] table
+        (PaperParams if method == "attention-dr-paper" else LearnedParams)(**params)
