@@ -63,10 +63,11 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
     - **anomaly**: the truth field departs from the main field by more than `ANOMALY_NT` at the
       leg's start, at its destination, or at a reading on ``path`` ((lat, lon, year) arrays of
       the leg's readings);
-    - **ambiguous signature**: the leg stopped (F <= ε, eq 10) but not within the arrival
-      radius: the signature there lies within ε of the destination's;
-    - **no limit of the field**: none of the above applies, so the navigator itself went wrong;
-      the sentence says how the leg ended (its ``end_reason``).
+    - **ambiguous signature**: the leg stopped (F <= ε, eq 10), or started inside F <= ε, but not
+      within the arrival radius: the signature there lies within ε of the destination's;
+    - **no limit of the field**: none of the above applies, so the navigator itself went wrong
+      (or, for ``end_reason`` "time_limit", the run's wall-clock limit ended the leg); the
+      sentence says how the leg ended.
     """
     if leg.arrived:
         return []
@@ -90,13 +91,16 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
                        f"{weak:.0f}°/{weak + 180.0:.0f}° (against {s[0]:.1f} nT/km across it); a {move_km:.1f} km "
                        f"move sees {s[-1] * move_km:.1f} nT there, below the {noise:.1f} nT noise of two readings, "
                        "so the gradient estimate (eq 6) cannot resolve that direction")
-    if leg.reached:
-        why.append(f"ambiguous signature: F <= ε (eq 10) held {leg.miss_km:.1f} km from the destination, "
+    if leg.reached or leg.end_reason == "start_in_stop_set":
+        first = "" if leg.reached else "at the leg's first reading, before any move, "
+        why.append(f"ambiguous signature: F <= ε (eq 10) held {first}{leg.miss_km:.1f} km from the destination, "
                    "where the field's signature lies within ε of the destination's")
     if not why:
+        cause = ("the run's wall-clock limit (--max-seconds) ended it" if leg.end_reason == "time_limit"
+                 else "so the navigator's own headings failed")
         why.append(f"no limit of the field: the leg ended ({leg.end_reason}) after {leg.steps} steps, "
                    f"{leg.miss_km:.1f} km from the destination, with the field regular and its gradient "
-                   "resolvable, so the navigator's own headings failed")
+                   f"resolvable, {cause}")
     return why
 
 

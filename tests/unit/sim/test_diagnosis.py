@@ -44,6 +44,16 @@ def test_a_stop_short_of_the_destination_is_an_ambiguous_signature(small_mission
     (why,) = leg_diagnosis(small_mission(magnetometer=Magnetometer((1.0, 1.0, 1.0))),
                            _leg(reached=True, end_reason="reached", miss_km=41.0), 5.0)
     assert why.startswith("ambiguous signature:") and "41.0 km from the destination" in why
+    (why,) = leg_diagnosis(small_mission(), _leg(end_reason="start_in_stop_set", steps=0, miss_km=30.0), 5.0)
+    assert why.startswith("ambiguous signature: F <= ε (eq 10) held at the leg's first reading, before any move, 30.0 km")
+
+
+def test_a_failure_the_field_does_not_explain_says_how_the_leg_ended(small_mission):
+    (lost,) = leg_diagnosis(small_mission(), _leg(), 5.0)
+    assert lost.startswith("no limit of the field: the leg ended (max_iterations) after 150 steps")
+    assert lost.endswith("so the navigator's own headings failed")
+    (cut,) = leg_diagnosis(small_mission(), _leg(end_reason="time_limit", steps=12), 5.0)
+    assert "(time_limit) after 12 steps" in cut and cut.endswith("the run's wall-clock limit (--max-seconds) ended it")
 
 
 def test_a_run_record_says_why_each_leg_failed():
