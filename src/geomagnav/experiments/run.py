@@ -17,7 +17,7 @@ from geomagnav.core import fileio
 from geomagnav.sim.scenario import Scenario, load_scenario, warn_zone
 from geomagnav.field import zone_warnings_silenced
 from geomagnav.learning.domain import DomainWarning, domain_warnings
-from geomagnav.sim import MissionResult, mission_generators, run_mission, step_length_m
+from geomagnav.sim import MissionResult, mission_generators, run_mission
 from geomagnav.sim.diagnosis import leg_diagnosis
 from geomagnav.sim.mission import HOURS_PER_YEAR
 
@@ -66,13 +66,12 @@ def result_record(sc: Scenario, method: str, seed: int, result: MissionResult) -
     config = {"scenario": sc.config.model_dump(mode="json"), "method": method,
               "params": sc.method_params(method)}
     summary = result.summary()
-    move_km = step_length_m(sc.spec.speed_law.v0_kn, sc.spec.step_minutes) / 1000.0
     t = result.trajectory
     why = []
     for leg, entry in zip(result.legs, summary["legs"]):
         rows = t["leg"] == leg.index
         path = (t["lat"][rows], t["lon"][rows], sc.spec.epoch + t["time_h"][rows] / HOURS_PER_YEAR)
-        entry["why"] = leg_diagnosis(sc.spec, leg, move_km, path)
+        entry["why"] = leg_diagnosis(sc.spec, leg, sc.spec.cruise_move_km, path)
         why += [f"leg {leg.index}: {w}" if len(result.legs) > 1 else w for w in entry["why"]]
     return {"scenario": sc.name, "method": method, **fileio.provenance(seed, config), **summary,
             "domain_warnings": domain_notes(sc, method), "notes": list(sc.notes), "why": why}

@@ -249,12 +249,14 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
     by ``navigator``, with its own θ' and prediction schedule, on ``legs_ab``) and of the
     hold-course predictor (mle-gate, one band, on ``hold_legs_ab``, default ``legs_ab``; None
     without ``hold``)."""
-    from geomagnav.learning.navigators import AttentionDR, AttentionDRPaper, MLEGate, Predictor
+    from geomagnav.core.registry import navigator_class
+    from geomagnav.learning.navigators import MLEGate, Predictor
 
-    network = {c.name: c for c in (AttentionDR, AttentionDRPaper)}[navigator]
     predictor = Predictor(model, meta)
     fits = []
-    runs = [(network, legs_ab), (MLEGate, legs_ab if hold_legs_ab is None else hold_legs_ab)][:2 if hold else 1]
+    runs = [(navigator_class(navigator), legs_ab)]
+    if hold:
+        runs.append((MLEGate, legs_ab if hold_legs_ab is None else hold_legs_ab))
     for cls, legs in runs:
         errors, togo, miss = [], [], []
         for (a, b), seed in zip(legs, seeds):

@@ -118,6 +118,11 @@ class MissionSpec:
         """Noise-free field signature of a planned point at the mission's epoch and depth."""
         return self.field(lat, lon, -self.depth_m, self.epoch)
 
+    @property
+    def cruise_move_km(self) -> float:
+        """One move at cruise speed (the speed law's v0), km."""
+        return step_length_m(self.speed_law.v0_kn, self.step_minutes) / 1000.0
+
 
 def _latlon(point: tuple[float, float]) -> dict[str, float]:
     return {"lat": point[0], "lon": point[1]}
@@ -317,7 +322,7 @@ class MissionEngine:
         self.signatures = [spec.signature(*p) for p in self.plan]
         self.leg_dest = {"north": 0.0, "east": 0.0}
         self.rec = _Recorder(tuple(spec.components))
-        self.radius_km = ARRIVAL_MOVES * step_length_m(spec.speed_law.v0_kn, spec.step_minutes) / 1000.0
+        self.radius_km = ARRIVAL_MOVES * spec.cruise_move_km
         self.time_h, self.last_heading, self.last_dist = 0.0, math.nan, 0.0
         self.legs: list[LegResult] = []
         self.finished = False
