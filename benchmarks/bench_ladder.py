@@ -44,11 +44,12 @@ def _data(cfg, **changes):
 
 def trained(out: Path) -> dict[str, str]:
     """Model directories of the retrained rungs (trained once, then cached)."""
-    paper, ours = load_training_config(preset="paper"), load_training_config(preset="geomagnav")
+    paper = load_training_config(preset="paper")
+    ours = _data(load_training_config(preset="geomagnav"), probes="north-east")  # the probes are the last rung
     inputs = ours.model_copy(update={"heading_inputs": True})
     inputs = _data(inputs, legs="pairs", region=paper.data.region, exclude=paper.data.exclude, anomaly_fraction=0.0)
     configs = {"inputs": inputs, "no-headings": inputs.model_copy(update={"heading_inputs": False}),
-               "world": _data(ours, anomaly_fraction=0.0)}
+               "world": _data(ours, anomaly_fraction=0.0), "anomaly": ours}
     dirs = {}
     for name, cfg in configs.items():
         d = out / name
@@ -81,8 +82,10 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
          "attention-dr", {**learned, "model": dirs["inputs"]}),
         ("+ no heading inputs Y_n", "attention-dr", {**learned, "model": dirs["no-headings"]}),
         ("+ survey legs anywhere within 60° of the equator", "attention-dr", {**learned, "model": dirs["world"]}),
-        ("+ half the survey legs across a random anomaly", "attention-dr", learned),
-        ("+ the trust gate (η = 0 where Δ is not trusted) = attention-dr", "attention-dr", {}),
+        ("+ half the survey legs across a random anomaly", "attention-dr", {**learned, "model": dirs["anomaly"]}),
+        ("+ the trust gate (η = 0 where Δ is not trusted)", "attention-dr", {"model": dirs["anomaly"]}),
+        ("+ the probes 30° either side of the magnetic meridian, in the survey and in flight = attention-dr",
+         "attention-dr", {}),
     ]
 
 

@@ -1,10 +1,13 @@
-"""attention-dr's probe moves: Algorithm 1's north-then-east against the meridian probes.
+"""attention-dr's probe moves: the meridian probes against Algorithm 1's north-then-east, in
+flight and in the survey the network was trained on.
 
 Flies attention-dr with each probe setting on random missions of `geomagnav bench robustness`
 (``--sets``: region and seed of mission 0; each mission with its anomalies and without them)
-and on the paper's scenarios (seeds 0..``--seeds``-1). Prints one Markdown table: success and
-the median km over the straight line of the reached missions, and on the paper scenarios
-success, steps and km at seed 0 and the mean steps and km of the reached seeds.
+and on the paper's scenarios (seeds 0..``--seeds``-1), with the shipped network (its survey flew
+the meridian probes, 30°) and with the geomagnav preset retrained with Algorithm 1's probes in its
+survey (same seed; cached in ``--out``). Prints one Markdown table: success and the median km over
+the straight line of the reached missions, and on the paper scenarios success, steps and km at
+seed 0 and the mean steps and km of the reached seeds.
 
 Run:  .venv/bin/python benchmarks/bench_probes.py [--sets world:0,world:1000,paper:0] [--seeds 10]
 """
@@ -21,11 +24,32 @@ import numpy as np
 from bench_ladder import _fly  # one run: (scenario, navigator, parameters, seed) → reached, steps, km, straight km
 from geomagnav.experiments.robustness import write_missions
 
-VARIANTS = {
-    "north-east (default)": {},
-    "meridian, 30°": {"probes": "meridian", "probe_spread_deg": 30.0},
-    "meridian, 45°": {"probes": "meridian", "probe_spread_deg": 45.0},
+MERIDIAN = {"probes": "meridian", "probe_spread_deg": 30.0}
+VARIANTS = {  # label: (the survey's probes, the flight's settings)
+    "meridian, 30° (default)": ("meridian", {}),
+    "meridian, 45°": ("meridian", {"probe_spread_deg": 45.0}),
+    "north-east": ("meridian", {"probes": "north-east"}),
+    "north-east, survey north-east (the default before)": ("north-east", {}),
+    "meridian, 30°, survey north-east": ("north-east", MERIDIAN),
 }
+
+
+def north_east_survey(out: Path) -> Path:
+    """The geomagnav preset trained with Algorithm 1's probes in its survey (trained unless its
+    sidecar in ``out`` has this config)."""
+    import json
+
+    from geomagnav.learning.config import load_training_config
+    from geomagnav.learning.training import train_and_save
+    from geomagnav.sim.scenario import load_scenario
+
+    cfg = load_training_config(preset="geomagnav")
+    cfg = cfg.model_copy(update={"data": cfg.data.model_copy(update={"probes": "north-east"})})
+    directory = out / "survey-north-east"
+    sidecar = directory / "model.json"
+    if not (sidecar.exists() and json.loads(sidecar.read_text())["config"] == cfg.model_dump(mode="json")):
+        train_and_save(cfg, load_scenario(cfg.data.base_scenario).spec, directory, ablation=False, progress=False)
+    return directory
 
 
 def _random_cell(runs) -> str:
@@ -56,7 +80,9 @@ def main() -> None:
     header += ["paper-clean", "paper-anomaly"]
     rows = []
     with ProcessPoolExecutor(a.workers) as pool:
-        for label, params in VARIANTS.items():
+        models = {"meridian": {}, "north-east": {"model": str(north_east_survey(a.out))}}
+        for label, (survey, flight) in VARIANTS.items():
+            params = {**models[survey], **flight}
             cells = []
             for region, seed in sets:
                 for suffix in ("", "-control"):

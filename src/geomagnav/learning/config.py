@@ -61,8 +61,9 @@ class DataConfig(_Strict):
     U(``min_leg_km``, ``max_leg_km``) on the ellipsoid, flies each leg in the UTM zone of its
     midpoint and keeps it only where H ≥ ``min_h_nt`` along it (outside NOAA's caution zones).
 
-    The survey vehicle flies the probes θ1 = 0, θ2 = 90 (Algorithm 1), then the true bearing to
-    the destination plus an AR(1) course excursion (``excursion_deg`` stationary std,
+    The survey vehicle flies two probe moves (``probes``: Algorithm 1's θ1 = 0, θ2 = 90, or
+    ∓ ``probe_spread_deg`` about the magnetic meridian towards the destination, as the
+    navigators' ``probes`` option), then the true bearing to the destination plus an AR(1) course excursion (``excursion_deg`` stationary std,
     ``excursion_corr`` per-step correlation), so the windows cover off-course states and their
     corrections. Vehicle, sensors, epoch, field model and UTM zone come from ``base_scenario``
     with its anomalies removed (training is in the anomaly-free field, §4).
@@ -81,6 +82,8 @@ class DataConfig(_Strict):
     min_h_nt: float = Field(default=6000.0, ge=0)
     min_leg_km: float = Field(default=150.0, gt=0)
     max_leg_km: float = Field(default=600.0, gt=0)
+    probes: Literal["north-east", "meridian"] = "meridian"
+    probe_spread_deg: float = Field(default=30.0, gt=0, lt=90)
     excursion_deg: float = Field(default=35.0, ge=0)
     excursion_corr: float = Field(default=0.95, ge=0, lt=1)
     max_steps: int = Field(default=300, ge=10)

@@ -32,7 +32,7 @@ import numpy as np
 
 from geomagnav.learning.config import FEATURE_GROUPS, TrainingConfig
 from geomagnav.navigators.base import Navigator
-from geomagnav.navigators.gradient import PROBE_HEADINGS, GradientHeadingEstimator
+from geomagnav.navigators.gradient import PROBE_HEADINGS, GradientHeadingEstimator, probe_headings
 from geomagnav.core.angles import bearing_deg, wrap360
 from geomagnav.sim.observation import Command, Destination, Observation
 from geomagnav.sim.routes import leg_lengths_km, min_horizontal_nt
@@ -375,15 +375,19 @@ def data_hash(legs: list[LegRecords]) -> str:
 class SurveyNavigator(Navigator):
     """The survey vehicle that flies the training missions (not map-free: INS/GPS-equipped).
 
-    Headings: the probes θ1 = 0, θ2 = 90 (Algorithm 1), then the true bearing to the destination
-    plus an AR(1) excursion ε_k = ρ ε_{k-1} + sqrt(1 - ρ²) σ w_k, w_k ~ N(0, 1).
+    Headings: the two probe moves (`probe_headings`: Algorithm 1's θ1 = 0, θ2 = 90, or either
+    side of the magnetic meridian), then the true bearing to the destination plus an AR(1)
+    excursion ε_k = ρ ε_{k-1} + sqrt(1 - ρ²) σ w_k, w_k ~ N(0, 1).
     """
 
     map_free = False
 
-    def __init__(self, excursion_deg: float, excursion_corr: float, rng: np.random.Generator):
+    def __init__(self, excursion_deg: float, excursion_corr: float, rng: np.random.Generator,
+                 probes: str = "north-east", probe_spread_deg: float = 30.0):
         super().__init__(None, rng)
         self.sigma, self.rho = float(excursion_deg), float(excursion_corr)
+        self.probes, self.spread = probes, float(probe_spread_deg)
+        self.probe_headings = PROBE_HEADINGS
         self._truth = None
         self._eps = 0.0
 
@@ -391,11 +395,12 @@ class SurveyNavigator(Navigator):
         self._truth = callback
 
     def reset(self, destination: Destination, first_observation: Observation) -> None:
+        self.probe_headings = probe_headings(self.probes, self.spread, first_observation.measured, destination.signature)
         self._eps = self.sigma * float(self.rng.standard_normal())
 
     def step(self, observation: Observation) -> Command:
-        if observation.k < len(PROBE_HEADINGS):
-            return Command(PROBE_HEADINGS[observation.k])
+        if observation.k < len(self.probe_headings):
+            return Command(self.probe_headings[observation.k])
         tn, te, dn, de = self._truth()
         self._eps = self.rho * self._eps + math.sqrt(1.0 - self.rho**2) * self.sigma * float(self.rng.standard_normal())
         return Command(wrap360(bearing_deg(dn - tn, de - te) + self._eps))

@@ -30,7 +30,7 @@ from geomagnav.core.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
 from geomagnav.learning.data import FeatureBuilder, anchor_frame
 from geomagnav.navigators.base import Navigator, NavigatorParams
-from geomagnav.navigators.gradient import PROBE_HEADINGS, GradientHeadingEstimator, meridian_heading
+from geomagnav.navigators.gradient import PROBE_HEADINGS, GradientHeadingEstimator, probe_headings
 from geomagnav.core.angles import bearing_deg, circular_mean_deg
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
@@ -157,17 +157,18 @@ class LearnedParams(NavigatorParams):
         default=None, ge=0, le=1,
         description="Steer with this η instead of eq 34's (the calibration runs use 1: fly θ' "
                     "while the predictor watches); unset = eq 34.")
-    probes: Literal["north-east", "straddle", "meridian"] = Field(
-        "north-east",
-        description="\"north-east\": Algorithm 1's probes θ1 = 0, θ2 = 90; \"straddle\": θ̄_0 ∓ "
+    probes: Literal["north-east", "straddle", "meridian"] | None = Field(
+        None,
+        description="unset: the probes the model's survey flew (its sidecar's data.probes); "
+                    "\"north-east\": Algorithm 1's probes θ1 = 0, θ2 = 90; \"straddle\": θ̄_0 ∓ "
                     "probe_spread_deg around the network's first prediction (needs a model "
                     "trained with pad); \"meridian\": ∓ probe_spread_deg around the magnetic "
                     "meridian towards the destination's inclination "
                     "(`geomagnav.navigators.gradient.meridian_heading`). The last two make way "
                     "while they give J.")
-    probe_spread_deg: float = Field(default=45.0, gt=0, lt=90,
-                                    description="Half the angle between the straddle or meridian "
-                                                "probes, deg.")
+    probe_spread_deg: float | None = Field(default=None, gt=0, lt=90,
+                                           description="Half the angle between the straddle or meridian "
+                                                       "probes, deg; unset: the model's survey's.")
     trust_gate: bool = Field(
         True, description="η = 0 (the network steers) at a step whose Δ the destination track did "
                           "not accept: a gradient above the main field's, or a Δ that disagrees "
@@ -208,13 +209,16 @@ class _Learned(Navigator):
             self.error_model = replace(self.error_model, one_sided=p.one_sided)
         self.estimator: GradientHeadingEstimator | None = None
         self.cal_window = p.calibration_window or meta.config.calibration_window or self.T
-        self.straddle = p.probes == "straddle" and self.use_network
+        survey = meta.config.data
+        self.probes = p.probes or survey.probes
+        self.probe_spread_deg = p.probe_spread_deg or survey.probe_spread_deg
+        self.straddle = self.probes == "straddle" and self.use_network
         self.predicts_from_start = self.predictor.padded and self.use_network
         if self.straddle and not self.predictor.padded:
-            raise ModelFileError(f"model {p.model or 'default'} was trained without pad; {self.name} needs probes = 'north-east'")
+            raise ModelFileError(f"model {p.model or 'default'} was trained without pad; {self.name} needs probes = 'north-east' or 'meridian'")
         if self.straddle and self.predictor.anchor_frame:
             raise ModelFileError(f"model {p.model or 'default'} reads the field only after the probes (region-free inputs); "
-                                 f"{self.name} needs probes = 'north-east'")
+                                 f"{self.name} needs probes = 'north-east' or 'meridian'")
 
     def reset(self, destination: Destination, first_observation: Observation) -> None:
         p = self.params
@@ -231,15 +235,14 @@ class _Learned(Navigator):
         self.diffs: deque = deque(maxlen=self.cal_window)
         self.window_pred: np.ndarray | None = None
         self.window_age = 0
-        theta0 = math.nan
         if self.straddle:
-            theta0 = self._predict()[0]
+            theta0, spread = self._predict()[0], self.probe_spread_deg
             self.window_pred = None
-        elif p.probes == "meridian":
-            theta0 = meridian_heading(first_observation.measured, destination.signature)
-        spread = p.probe_spread_deg
-        self.estimator.probe_headings = (PROBE_HEADINGS if not math.isfinite(theta0) else
-                                         ((theta0 - spread) % 360.0, (theta0 + spread) % 360.0))
+            self.estimator.probe_headings = (PROBE_HEADINGS if not math.isfinite(theta0) else
+                                             ((theta0 - spread) % 360.0, (theta0 + spread) % 360.0))
+        else:
+            self.estimator.probe_headings = probe_headings(self.probes, self.probe_spread_deg,
+                                                           first_observation.measured, destination.signature)
 
     def _window(self) -> tuple[np.ndarray, np.ndarray]:
         """The last T records, front-padded with x_0 and no heading while fewer exist."""
@@ -363,7 +366,7 @@ class AttentionDR(_Learned):
 
 class PaperParams(LearnedParams):
     """``[methods.attention-dr-paper]``: `LearnedParams` with the printed method's defaults:
-    θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction every T steps (eq 19's windows), the
+    Algorithm 1's probes θ1 = 0, θ2 = 90, θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction every T steps (eq 19's windows), the
     model ``model-paper`` (eq 18-22 inputs, heading target; eq 34 two-sided from its sidecar)."""
 
     prediction: Literal["step", "window"] = Field(
@@ -374,6 +377,8 @@ class PaperParams(LearnedParams):
         "secant", description=LearnedParams.model_fields["gradient_update"].description)
     gradient_damping: float = Field(
         default=1.0, gt=0, le=1, description=LearnedParams.model_fields["gradient_damping"].description)
+    probes: Literal["north-east", "straddle", "meridian"] | None = Field(
+        "north-east", description=LearnedParams.model_fields["probes"].description)
 
 
 class AttentionDRPaper(_Learned):

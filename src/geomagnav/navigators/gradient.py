@@ -24,7 +24,7 @@ from geomagnav.core.angles import bearing_deg
 from geomagnav.sim.objective import Objective, element_vector
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
-__all__ = ["PROBE_HEADINGS", "meridian_heading", "JacobianEstimator", "GradientHeadingEstimator", "Gradient2DParams", "Gradient2D"]
+__all__ = ["PROBE_HEADINGS", "meridian_heading", "probe_headings", "JacobianEstimator", "GradientHeadingEstimator", "Gradient2DParams", "Gradient2D"]
 
 _ANGULAR = frozenset({"D", "I"})
 UPDATES = ("secant", "broyden")
@@ -44,6 +44,21 @@ def meridian_heading(measured, destination) -> float | np.ndarray:
         heading = np.where(i1 >= i0, d, d + 180.0) % 360.0
     heading = np.where(np.isfinite(d) & np.isfinite(i0) & np.isfinite(i1), heading, np.nan)
     return float(heading) if heading.ndim == 0 else heading
+
+
+def probe_headings(probes: str, spread_deg: float, measured, destination) -> tuple[float, float]:
+    """The two probe moves' headings (deg) of a leg whose first reading is ``measured`` and whose
+    destination signature is ``destination`` (FieldElements): Algorithm 1's θ1 = 0, θ2 = 90 for
+    ``"north-east"``; `meridian_heading` ∓ ``spread_deg`` for ``"meridian"`` (Algorithm 1's where
+    the meridian heading is undefined)."""
+    if probes == "north-east":
+        return PROBE_HEADINGS
+    if probes != "meridian":
+        raise ValueError(f"unknown probes {probes!r}")
+    theta0 = meridian_heading(measured, destination)
+    if not math.isfinite(theta0):
+        return PROBE_HEADINGS
+    return (theta0 - spread_deg) % 360.0, (theta0 + spread_deg) % 360.0
 
 
 class JacobianEstimator:

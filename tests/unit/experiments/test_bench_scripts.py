@@ -19,10 +19,15 @@ def _load(repo, name: str):
 def test_probe_benchmark_compares_the_default_with_the_meridian_probes(repo):
     from geomagnav.learning.navigators import LearnedParams
 
+    from geomagnav.learning.config import load_training_config
+
     bench = _load(repo, "bench_probes")
-    assert list(bench.VARIANTS)[0] == "north-east (default)" and bench.VARIANTS["north-east (default)"] == {}
-    assert LearnedParams().probes == "north-east"
-    for params in bench.VARIANTS.values():
+    assert list(bench.VARIANTS)[0] == "meridian, 30° (default)" and bench.VARIANTS["meridian, 30° (default)"] == ("meridian", {})
+    assert LearnedParams().probes is None  # the model's survey's
+    survey = load_training_config(preset="geomagnav").data
+    assert (survey.probes, survey.probe_spread_deg) == ("meridian", 30.0) == tuple(bench.MERIDIAN.values())
+    for kind, params in bench.VARIANTS.values():
+        assert kind in ("meridian", "north-east")
         LearnedParams(**params)  # every setting is a valid [methods.attention-dr] table
 
 
@@ -64,10 +69,12 @@ def test_ladder_rungs_fly_each_network_with_a_gate_fitted_on_the_heading_it_stee
     from geomagnav.learning.navigators import LearnedParams, PaperParams
 
     bench = _load(repo, "bench_ladder")
-    dirs = {name: f"/models/{name}" for name in ("inputs", "no-headings", "world", "broyden")}
+    dirs = {name: f"/models/{name}" for name in ("inputs", "no-headings", "world", "anomaly", "broyden")}
     rungs = bench.rungs(dirs)
-    assert [r[1] for r in rungs] == ["attention-dr-paper"] * 4 + ["attention-dr"] * 5
+    assert [r[1] for r in rungs] == ["attention-dr-paper"] * 4 + ["attention-dr"] * 6
     assert [r[2].get("model") for r in rungs[:4]] == [str(default_model_dir())] * 3 + ["/models/broyden"]
+    assert [r[2].get("model") for r in rungs[4:]] == [f"/models/{n}" for n in ("inputs", "no-headings", "world")] + [
+        "/models/anomaly"] * 2 + [None]  # every rung but the last flies a network whose survey flew Algorithm 1's probes
     assert rungs[3][2]["gradient_update"] == "broyden" and rungs[-1][2] == {}
     for _, method, params in rungs:  # every rung is a valid [methods.<method>] table
         (PaperParams if method == "attention-dr-paper" else LearnedParams)(**params)

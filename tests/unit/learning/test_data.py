@@ -127,7 +127,8 @@ def test_generated_records_are_consistent(tiny_config, tiny_legs):
     for rec in legs:
         assert rec.x.shape == (len(rec), 6)  # delta, anchor, grad
         assert np.all(np.isfinite(rec.x)) and np.all(np.isfinite(rec.y)) and np.all(np.isfinite(rec.t))
-        np.testing.assert_array_equal(rec.y[:2], [0.0, 90.0])  # Algorithm 1's probes
+        spread = tiny_config.data.probe_spread_deg  # the survey's probes: either side of the magnetic meridian
+        assert wrap180(rec.y[1] - rec.y[0]) == pytest.approx(2.0 * spread)
         np.testing.assert_array_equal(rec.x[0, :4], 0.0)  # Δ unknown after one probe
         assert np.all(np.hypot(rec.x[2:, 2], rec.x[2:, 3]) > 0.0)  # the anchor exists after both
         assert set(np.unique(rec.x[:, 5])) <= {0.0, 1.0}  # the regular-gradient flag
@@ -245,3 +246,19 @@ def test_windows_that_end_during_the_probes_are_dropped_and_targets_follow_the_f
     assert len(f) == 1 and f.frame_km.tolist() == [50.0]
     np.testing.assert_allclose(f.target, 0.0, atol=1e-9)  # due east is straight along the anchor
     np.testing.assert_allclose(f.displacement[0], [[40.0, 0.0]] * 3, atol=1e-9)
+
+
+@pytest.mark.parametrize(("probes", "expected"), [("north-east", [0.0, 90.0]), ("meridian", [323.0, 23.0])])
+def test_survey_flies_the_configured_probes_then_the_bearing(probes, expected):
+    from geomagnav.field.elements import FieldElements
+    from geomagnav.learning.data import SurveyNavigator
+    from geomagnav.sim.observation import Destination, Observation
+
+    def fe(i):  # D = -7°: the meridian towards a steeper inclination heads 353°
+        return FieldElements(1.0, 1.0, 1.0, 45000.0, 1.0, i, -7.0)
+
+    nav = SurveyNavigator(0.0, 0.5, np.random.default_rng(0), probes=probes, probe_spread_deg=30.0)
+    nav.attach_truth(lambda: (0.0, 0.0, 0.0, 1000.0))  # the destination due east
+    nav.reset(Destination(fe(35.0), fe(30.0), 0.02, ("F", "I"), "rms"), Observation(0, 0.0, fe(30.0), 0.0, 0.0, math.nan, 0.0))
+    headings = [nav.step(Observation(k, 0.0, fe(30.0), 0.0, 0.0, 0.0, 0.0)).heading_deg for k in range(3)]
+    np.testing.assert_allclose(headings, expected + [90.0])

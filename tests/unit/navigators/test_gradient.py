@@ -105,3 +105,14 @@ def test_meridian_heading_faces_the_destination_on_the_real_field():
         a, b = model(lat, lon, 0.0, 2021.0), model(lat2, lon2, 0.0, 2021.0)
     off = np.abs(wrap180(meridian_heading(a, b) - az))
     assert np.mean(off < 90.0) > 0.85
+
+
+def test_probe_headings_north_east_as_printed_or_either_side_of_the_meridian():
+    from geomagnav.navigators.gradient import PROBE_HEADINGS, probe_headings
+
+    here, there = _elements(-4.0, 30.0), _elements(0.0, 40.0)  # the meridian towards there: 356°
+    assert probe_headings("north-east", 30.0, here, there) == PROBE_HEADINGS
+    assert probe_headings("meridian", 30.0, here, there) == pytest.approx((326.0, 26.0))
+    assert probe_headings("meridian", 30.0, _elements(math.nan, 30.0), there) == PROBE_HEADINGS
+    with pytest.raises(ValueError, match="unknown probes"):
+        probe_headings("south", 30.0, here, there)
