@@ -83,6 +83,16 @@ def test_meridian_probes_straddle_the_magnetic_meridian_towards_the_destination(
 def test_north_east_probes_as_printed():
     t = _run("attention-dr", probes="north-east").trajectory
     np.testing.assert_allclose(t["heading_cmd"][:2], [0.0, 90.0])  # θ1, θ2 of Algorithm 1
+    t = _run("attention-dr-paper").trajectory  # the method as printed, whose survey flew them too
+    np.testing.assert_allclose(t["heading_cmd"][:2], [0.0, 90.0])
+
+
+def test_unset_probes_and_spread_are_those_of_the_models_survey():
+    default = get_navigator("attention-dr", {}, np.random.default_rng(0))
+    survey = default.predictor.meta.config.data
+    assert (default.probes, default.probe_spread_deg) == (survey.probes, survey.probe_spread_deg) == ("meridian", 30.0)
+    printed = get_navigator("attention-dr-paper", {}, np.random.default_rng(0))
+    assert printed.predictor.meta.config.data.probes == printed.probes == "north-east"
 
 
 def test_same_seed_same_trajectory():
