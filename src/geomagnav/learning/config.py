@@ -63,9 +63,9 @@ class DataConfig(_Strict):
 
     The survey vehicle flies two probe moves (``probes``: Algorithm 1's θ1 = 0, θ2 = 90, or
     ∓ ``probe_spread_deg`` about the magnetic meridian towards the destination, as the
-    navigators' ``probes`` option), then the true bearing to the destination plus an AR(1) course excursion (``excursion_deg`` stationary std,
-    ``excursion_corr`` per-step correlation), so the windows cover off-course states and their
-    corrections. Vehicle, sensors, epoch, field model and UTM zone come from ``base_scenario``
+    navigators' ``probes`` option), then the true bearing to the destination plus an AR(1)
+    course excursion (``excursion_deg`` stationary std, ``excursion_corr`` per-step
+    correlation), so the windows cover off-course states and their corrections. Vehicle, sensors, epoch, field model and UTM zone come from ``base_scenario``
     with its anomalies removed (training is in the anomaly-free field, §4).
 
     Optional augmentation (``anomaly_fraction`` > 0, off by default): that share of the survey

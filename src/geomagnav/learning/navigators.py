@@ -215,7 +215,8 @@ class _Learned(Navigator):
         self.straddle = self.probes == "straddle" and self.use_network
         self.predicts_from_start = self.predictor.padded and self.use_network
         if self.straddle and not self.predictor.padded:
-            raise ModelFileError(f"model {p.model or 'default'} was trained without pad; {self.name} needs probes = 'north-east' or 'meridian'")
+            raise ModelFileError(f"model {p.model or 'default'} was trained without pad; "
+                                 f"{self.name} needs probes = 'north-east' or 'meridian'")
         if self.straddle and self.predictor.anchor_frame:
             raise ModelFileError(f"model {p.model or 'default'} reads the field only after the probes (region-free inputs); "
                                  f"{self.name} needs probes = 'north-east' or 'meridian'")
@@ -366,8 +367,9 @@ class AttentionDR(_Learned):
 
 class PaperParams(LearnedParams):
     """``[methods.attention-dr-paper]``: `LearnedParams` with the printed method's defaults:
-    Algorithm 1's probes θ1 = 0, θ2 = 90, θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction every T steps (eq 19's windows), the
-    model ``model-paper`` (eq 18-22 inputs, heading target; eq 34 two-sided from its sidecar)."""
+    Algorithm 1's probes θ1 = 0, θ2 = 90, θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction
+    every T steps (eq 19's windows), the model ``model-paper`` (eq 18-22 inputs, heading target;
+    eq 34 two-sided from its sidecar)."""
 
     prediction: Literal["step", "window"] = Field(
         "window", description=LearnedParams.model_fields["prediction"].description)
