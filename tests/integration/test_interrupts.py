@@ -99,6 +99,7 @@ def test_killed_training_is_never_read_as_complete_and_a_rerun_equals_an_uninter
     load_model(killed_dir)
 
 
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 @pytest.mark.parametrize("target", ["group", "parent"])
 def test_ctrl_c_during_the_survey_stops_training_and_its_workers(tmp_path, target):
     """SIGINT to the process group (Ctrl-C in a terminal) or to the command alone (kill -INT)."""
@@ -114,9 +115,10 @@ def test_ctrl_c_during_the_survey_stops_training_and_its_workers(tmp_path, targe
     assert proc.returncode == 130, err.decode()
     assert "Traceback" not in err.decode()
     assert not (tmp_path / "m").exists() or not any((tmp_path / "m").iterdir())
-    time.sleep(0.5)
-    with pytest.raises(ProcessLookupError):
-        os.killpg(proc.pid, 0)  # no worker outlives the command
+    deadline = time.monotonic() + 5.0  # a loaded machine may take a moment to end the workers
+    while _live_processes(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _live_processes(proc.pid)  # no worker outlives the command (zombies awaiting init's reaping aside)
 
 
 def _live_processes(group: int) -> list[int]:
