@@ -30,7 +30,7 @@ from geomagnav.core.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
 from geomagnav.learning.data import FeatureBuilder, anchor_frame
 from geomagnav.navigators.base import Navigator, NavigatorParams
-from geomagnav.navigators.gradient import PROBE_HEADINGS, GradientHeadingEstimator, probe_headings
+from geomagnav.navigators.gradient import GradientHeadingEstimator, probe_headings, probes_about
 from geomagnav.core.angles import bearing_deg, circular_mean_deg
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
@@ -237,10 +237,8 @@ class _Learned(Navigator):
         self.window_pred: np.ndarray | None = None
         self.window_age = 0
         if self.straddle:
-            theta0, spread = self._predict()[0], self.probe_spread_deg
+            self.estimator.probe_headings = probes_about(self._predict()[0], self.probe_spread_deg)
             self.window_pred = None
-            self.estimator.probe_headings = (PROBE_HEADINGS if not math.isfinite(theta0) else
-                                             ((theta0 - spread) % 360.0, (theta0 + spread) % 360.0))
         else:
             self.estimator.probe_headings = probe_headings(self.probes, self.probe_spread_deg,
                                                            first_observation.measured, destination.signature)

@@ -239,8 +239,7 @@ def _leg_records(traj: dict, features, dest: Destination, signature, dest_utm) -
 
 def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: bool, window: int,
                      reached_only: bool = False, bands_km=(), hold_legs_ab=None, legs: str = "pairs",
-                     estimator: str = "mle", navigator: str = "attention-dr", hold: bool = True,
-                     probes: str = "north-east", probe_spread_deg: float = 30.0
+                     estimator: str = "mle", navigator: str = "attention-dr", hold: bool = True
                      ) -> tuple[ErrorModel, ErrorModel | None]:
     """Error models N(μ, σ²) of eq 33-34 in the regime they are used: each leg is flown in the
     anomaly-free field with η ≡ 1 (steering θ', as where the field is regular) while the
@@ -262,9 +261,9 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
         errors, togo, miss = [], [], []
         for (a, b), seed in zip(legs, seeds):
             gens = mission_generators(int(seed))
-            # the survey's probes: the sidecar's calibration does not follow the navigators' default
-            nav = cls(cls.Params(fixed_eta=1.0, calibration_window=window, probes=probes,
-                                 probe_spread_deg=probe_spread_deg), gens["navigator"], predictor=predictor)
+            # probes unset: those of the model's survey, whatever the navigator's default
+            nav = cls(cls.Params(fixed_eta=1.0, calibration_window=window, probes=None), gens["navigator"],
+                      predictor=predictor)
             leg = leg_spec(spec, a, b, legs, epsilon=spec.epsilon[:1])
             with zone_warnings_silenced():
                 result = run_mission(leg, nav, generators=gens)
@@ -303,7 +302,7 @@ def calibrate(model, meta, cfg: TrainingConfig, base_spec: MissionSpec, hold_leg
     return fit_calibrations(model, meta, anomaly_free(base_spec), cal_legs, cal_seeds, cfg.calibration_one_sided,
                             cfg.calibration_window or cfg.window, cfg.calibration_reached_only,
                             cfg.calibration_bands_km, hold_legs_ab, cfg.data.legs, cfg.calibration_estimator,
-                            cfg.calibration_navigator, hold, cfg.data.probes, cfg.data.probe_spread_deg)
+                            cfg.calibration_navigator, hold)
 
 
 def recalibrate(directory, stem: str, out, navigator: str) -> ModelMeta:

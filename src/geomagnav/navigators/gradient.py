@@ -24,7 +24,7 @@ from geomagnav.core.angles import bearing_deg
 from geomagnav.sim.objective import Objective, element_vector
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
-__all__ = ["PROBE_HEADINGS", "meridian_heading", "probe_headings", "JacobianEstimator", "GradientHeadingEstimator", "Gradient2DParams", "Gradient2D"]
+__all__ = ["PROBE_HEADINGS", "meridian_heading", "probes_about", "probe_headings", "JacobianEstimator", "GradientHeadingEstimator", "Gradient2DParams", "Gradient2D"]
 
 _ANGULAR = frozenset({"D", "I"})
 UPDATES = ("secant", "broyden")
@@ -46,6 +46,14 @@ def meridian_heading(measured, destination) -> float | np.ndarray:
     return float(heading) if heading.ndim == 0 else heading
 
 
+def probes_about(theta0_deg: float, spread_deg: float) -> tuple[float, float]:
+    """The two probe headings (deg) ``spread_deg`` either side of ``theta0_deg``, in [0, 360);
+    Algorithm 1's θ1 = 0, θ2 = 90 where ``theta0_deg`` is NaN."""
+    if not math.isfinite(theta0_deg):
+        return PROBE_HEADINGS
+    return (theta0_deg - spread_deg) % 360.0, (theta0_deg + spread_deg) % 360.0
+
+
 def probe_headings(probes: str, spread_deg: float, measured, destination) -> tuple[float, float]:
     """The two probe moves' headings (deg) of a leg whose first reading is ``measured`` and whose
     destination signature is ``destination`` (FieldElements): Algorithm 1's θ1 = 0, θ2 = 90 for
@@ -55,10 +63,7 @@ def probe_headings(probes: str, spread_deg: float, measured, destination) -> tup
         return PROBE_HEADINGS
     if probes != "meridian":
         raise ValueError(f"unknown probes {probes!r}")
-    theta0 = meridian_heading(measured, destination)
-    if not math.isfinite(theta0):
-        return PROBE_HEADINGS
-    return (theta0 - spread_deg) % 360.0, (theta0 + spread_deg) % 360.0
+    return probes_about(meridian_heading(measured, destination), spread_deg)
 
 
 class JacobianEstimator:
