@@ -169,6 +169,12 @@ class LearnedParams(NavigatorParams):
     probe_spread_deg: float | None = Field(default=None, gt=0, lt=90,
                                            description="Half the angle between the straddle or meridian "
                                                        "probes, deg; unset: the model's survey's.")
+    warmup_steps: int = Field(
+        default=5, ge=0,
+        description="η = 1 (θ' steers) while the network has fewer than this many records in its "
+                    "window, unless the trust gate says the field is not regular: a network that "
+                    "predicts from a front-padded window is least accurate there, and eq 34 would "
+                    "read its disagreement as an anomaly (0: eq 34 from the first prediction).")
     trust_gate: bool = Field(
         True, description="η = 0 (the network steers) at a step whose Δ the destination track did "
                           "not accept: a gradient above the main field's, or a Δ that disagrees "
@@ -286,6 +292,8 @@ class _Learned(Navigator):
             eta = self.params.fixed_eta
         elif self.params.trust_gate and self.use_network and not self.features.trusted:
             eta = 0.0  # Δ is no main field's, or disagrees with the dead-reckoned destination: θ' means nothing
+        elif len(self.xs) < self.params.warmup_steps:
+            eta = 1.0  # the padded window's first records: θ' steers
         else:
             eta = anomaly_weight(error, self.error_model, diag.get("togo_km", math.nan))  # eq 34
         theta = fuse_headings(theta_c, theta_p, eta)  # eq 35
@@ -366,7 +374,7 @@ class AttentionDR(_Learned):
 class PaperParams(LearnedParams):
     """``[methods.attention-dr-paper]``: `LearnedParams` with the printed method's defaults:
     Algorithm 1's probes θ1 = 0, θ2 = 90, θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction
-    every T steps (eq 19's windows), the model ``model-paper`` (eq 18-22 inputs, heading target;
+    every T steps (eq 19's windows), eq 34 from the first prediction, the model ``model-paper`` (eq 18-22 inputs, heading target;
     eq 34 two-sided from its sidecar)."""
 
     prediction: Literal["step", "window"] = Field(
@@ -379,6 +387,8 @@ class PaperParams(LearnedParams):
         default=1.0, gt=0, le=1, description=LearnedParams.model_fields["gradient_damping"].description)
     probes: Literal["north-east", "straddle", "meridian"] | None = Field(
         "north-east", description=LearnedParams.model_fields["probes"].description)
+    warmup_steps: int = Field(
+        default=0, ge=0, description=LearnedParams.model_fields["warmup_steps"].description)
 
 
 class AttentionDRPaper(_Learned):

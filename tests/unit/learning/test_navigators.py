@@ -66,6 +66,24 @@ def test_fixed_eta_one_is_the_gradient_navigator():
     np.testing.assert_allclose(c["heading_cmd"], d["heading_cmd"])
 
 
+def test_theta_prime_steers_the_warm_up_unless_the_trust_gate_fires():
+    T = load_predictor(None).window
+    for warmup in (5, T):
+        t = _run("attention-dr", warmup_steps=warmup).trajectory
+        records = np.minimum(t["k"], T)
+        fused = np.isfinite(t["diag_eta"]) & np.isfinite(t["heading_cmd"])
+        warm = fused & (records < warmup)
+        assert warm.sum() >= warmup - 3  # from the end of the probes
+        np.testing.assert_array_equal(t["diag_eta"][warm], 1.0)
+        np.testing.assert_allclose(t["heading_cmd"][warm], t["diag_theta_calc"][warm])
+    t = _run("attention-dr", warmup_steps=0).trajectory
+    assert (t["diag_eta"][2:5] < 1.0).any()  # eq 34 from the first prediction: the network's early disagreement
+    t = _run("attention-dr", "paper-anomaly", warmup_steps=T).trajectory
+    untrusted = np.isfinite(t["diag_eta"]) & (np.minimum(t["k"], T) < T) & (t["diag_eta"] == 0.0)
+    assert untrusted.any()  # the trust gate goes first: the anomaly's steps inside the warm-up
+    assert get_navigator("attention-dr-paper", {}, np.random.default_rng(0)).params.warmup_steps == 0  # as printed
+
+
 def test_straddle_probes_need_a_model_that_predicts_before_any_move():
     with pytest.raises(ModelFileError, match="region-free inputs.*needs probes = 'north-east'"):
         get_navigator("attention-dr", {"probes": "straddle"})
