@@ -15,6 +15,7 @@ Run:  .venv/bin/python benchmarks/bench_ladder.py [--seeds 5] [--missions 42] [-
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import time
 import warnings
@@ -42,8 +43,18 @@ def _data(cfg, **changes):
     return cfg.model_copy(update={"data": cfg.data.model_copy(update=changes)})
 
 
+def train_cached(cfg, directory: Path, **kwargs) -> bool:
+    """Train ``cfg`` (no ablation) into ``directory`` unless the sidecar there already has this
+    config; True if it trained. ``kwargs`` go to `train_and_save`."""
+    sidecar = directory / "model.json"
+    if sidecar.exists() and json.loads(sidecar.read_text())["config"] == cfg.model_dump(mode="json"):
+        return False
+    train_and_save(cfg, load_scenario(cfg.data.base_scenario).spec, directory, ablation=False, progress=False, **kwargs)
+    return True
+
+
 def trained(out: Path) -> dict[str, str]:
-    """Model directories of the retrained rungs (trained once, then cached)."""
+    """Model directories of the retrained rungs (trained once per config, then cached)."""
     paper = load_training_config(preset="paper")
     ours = _data(load_training_config(preset="geomagnav"), probes="north-east")  # the probes are the last rung
     inputs = ours.model_copy(update={"heading_inputs": True})
@@ -53,9 +64,8 @@ def trained(out: Path) -> dict[str, str]:
     dirs = {}
     for name, cfg in configs.items():
         d = out / name
-        if not (d / "model.json").exists():
-            t0 = time.perf_counter()
-            train_and_save(cfg, load_scenario(cfg.data.base_scenario).spec, d, ablation=False, progress=False)
+        t0 = time.perf_counter()
+        if train_cached(cfg, d):
             print(f"trained rung {name} in {time.perf_counter() - t0:.0f} s")
         dirs[name] = str(d)
     # the printed network with its eq 33-34 refitted on legs flown by the Broyden θ' it steers with

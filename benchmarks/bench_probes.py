@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench_ladder import _fly  # one run: (scenario, navigator, parameters, seed) → reached, steps, km, straight km
+from bench_ladder import _data, _fly, train_cached  # _fly: one run (scenario, navigator, parameters, seed) → reached, steps, km, straight km
 from geomagnav.experiments.robustness import write_missions
 
 MERIDIAN = {"probes": "meridian", "probe_spread_deg": 30.0}
@@ -37,18 +37,10 @@ VARIANTS = {  # label: (the survey's probes, the flight's settings)
 def north_east_survey(out: Path) -> Path:
     """The geomagnav preset trained with Algorithm 1's probes in its survey (trained unless its
     sidecar in ``out`` has this config)."""
-    import json
-
     from geomagnav.learning.config import load_training_config
-    from geomagnav.learning.training import train_and_save
-    from geomagnav.sim.scenario import load_scenario
 
-    cfg = load_training_config(preset="geomagnav")
-    cfg = cfg.model_copy(update={"data": cfg.data.model_copy(update={"probes": "north-east"})})
     directory = out / "survey-north-east"
-    sidecar = directory / "model.json"
-    if not (sidecar.exists() and json.loads(sidecar.read_text())["config"] == cfg.model_dump(mode="json")):
-        train_and_save(cfg, load_scenario(cfg.data.base_scenario).spec, directory, ablation=False, progress=False)
+    train_cached(_data(load_training_config(preset="geomagnav"), probes="north-east"), directory)
     return directory
 
 

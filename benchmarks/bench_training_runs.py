@@ -17,18 +17,15 @@ Run:  .venv/bin/python benchmarks/bench_training_runs.py [--seeds 0,1,2] [--esti
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from bench_ladder import _fly  # one run: (scenario, navigator, parameters, seed) → reached, steps, km, straight km
+from bench_ladder import _fly, train_cached  # _fly: one run (scenario, navigator, parameters, seed) → reached, steps, km, straight km
 from bench_probes import _paper_cell, _random_cell
 from geomagnav.experiments.robustness import write_missions
 from geomagnav.learning.config import load_training_config
 from geomagnav.learning.io import default_model_dir, load_model
-from geomagnav.learning.training import train_and_save
-from geomagnav.sim.scenario import load_scenario
 
 
 def trained(out: Path, seed: int, estimator: str, workers: int) -> Path:
@@ -36,10 +33,7 @@ def trained(out: Path, seed: int, estimator: str, workers: int) -> Path:
     unless its sidecar there has this config)."""
     cfg = load_training_config(preset="geomagnav").model_copy(update={"seed": seed, "calibration_estimator": estimator})
     directory = out / f"seed-{seed}-{estimator}"
-    sidecar = directory / "model.json"
-    if not (sidecar.exists() and json.loads(sidecar.read_text())["config"] == cfg.model_dump(mode="json")):
-        train_and_save(cfg, load_scenario(cfg.data.base_scenario).spec, directory, ablation=False, progress=False,
-                       workers=workers)
+    train_cached(cfg, directory, workers=workers)
     return directory
 
 

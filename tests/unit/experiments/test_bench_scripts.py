@@ -45,9 +45,11 @@ def test_training_runs_benchmark_reuses_a_network_trained_with_the_same_config(r
 
     from geomagnav.learning.config import load_training_config
 
+    import sys
+
     bench = _load(repo, "bench_training_runs")
-    calls = []
-    monkeypatch.setattr(bench, "train_and_save", lambda *args, **kwargs: calls.append(args))
+    calls = []  # the cache is bench_ladder.train_cached, shared by the three benchmarks
+    monkeypatch.setattr(sys.modules["bench_ladder"], "train_and_save", lambda *args, **kwargs: calls.append(args))
     cfg = load_training_config(preset="geomagnav").model_copy(update={"seed": 3, "calibration_estimator": "robust"})
     (tmp_path / "seed-3-robust").mkdir()
     (tmp_path / "seed-3-robust" / "model.json").write_text(json.dumps({"config": cfg.model_dump(mode="json")}))
