@@ -14,16 +14,23 @@ from geomagnav.learning.io import load_model
 
 @pytest.mark.slow  # the shipped model's whole survey: 11 s
 def test_shipped_model_was_trained_on_this_codes_data():
+    """The survey regenerates to the sidecar's normalisation and input range to 1e-9: numpy's
+    vectorised transcendental functions differ in the last bits between CPUs (AVX-512 or not),
+    so the data's bitwise hash (``data_hash``) holds on the training machine's kind only."""
+    import numpy as np
+
     from geomagnav.sim.scenario import load_scenario
     from geomagnav.learning.config import TrainingConfig
-    from geomagnav.learning.data import data_hash
-    from geomagnav.learning.training import generate_legs
+    from geomagnav.learning.training import generate_legs, mission_split, normalisation, training_windows
 
     _, meta = load_model()
     cfg = meta.config
     assert isinstance(cfg, TrainingConfig)
     legs = generate_legs(cfg, load_scenario(cfg.data.base_scenario).spec)
-    assert data_hash(legs) == meta.data_hash
+    fit = mission_split(cfg, len(legs))[0]
+    got = normalisation(cfg, legs, fit, training_windows(cfg, legs, fit))
+    for a, b in zip(got, (meta.feature_mean, meta.feature_std, meta.input_min, meta.input_max)):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9)
 
 
 @pytest.mark.slow  # four trainings, two in worker processes: 11 s

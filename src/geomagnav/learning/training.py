@@ -27,7 +27,7 @@ from geomagnav.field.field import GeomagneticField
 from geomagnav.learning.calibration import ErrorModel, fit_error_mle
 from geomagnav.learning.config import REGION_FREE, TrainingConfig
 from geomagnav.learning.io import ModelMeta, TrainingDomain
-from geomagnav.learning.data import (LegRecords, SurveyNavigator, data_hash, leg_projection, make_windows,
+from geomagnav.learning.data import (LegRecords, SurveyNavigator, Windows, data_hash, leg_projection, make_windows,
                                      records_from_trajectory, sample_legs, split_missions, to_anchor_frame)
 from geomagnav.navigators.gradient import GradientHeadingEstimator
 from geomagnav.sim.mission import MissionSpec, mission_generators, run_mission
@@ -388,6 +388,35 @@ def _by_distance(err: np.ndarray, togo: np.ndarray, edges=(0.0, 25.0, 100.0, mat
     return out
 
 
+def mission_split(cfg: TrainingConfig, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The fit, validation and test missions of ``n`` survey legs (`split_missions`, seeded)."""
+    return split_missions(n, cfg.train_ratio, cfg.validation_share,
+                          np.random.default_rng(np.random.SeedSequence([cfg.seed, 0x5B11])))
+
+
+def training_windows(cfg: TrainingConfig, legs: list[LegRecords], ids, offsets=None,
+                     stride: int | None = None) -> Windows:
+    """The windows the network is fed from legs ``ids``: T records at ``stride`` (default the
+    data's, else T), heading inputs zeroed unless ``cfg.heading_inputs``, in the anchor frame
+    when ``cfg.frame`` says so."""
+    stride = stride or cfg.data.stride or cfg.window
+    w = make_windows(legs, cfg.window, stride, ids, offsets, pad=cfg.data.pad)
+    if not cfg.heading_inputs:
+        w = replace(w, Y=np.full_like(w.Y, math.nan))  # zero vectors
+    return to_anchor_frame(w, cfg.data.features) if cfg.frame == "anchor" else w
+
+
+def normalisation(cfg: TrainingConfig, legs: list[LegRecords], fit, w_fit: Windows
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Feature mean and std (floored at 1e-6) of what the network is fed over the fit windows
+    ``w_fit``, and the range of the fit legs' raw features (with each leg's first), the
+    sidecar's input range."""
+    allx = np.concatenate([legs[i].x for i in fit])
+    fx = w_fit.X.reshape(-1, w_fit.X.shape[-1]) if cfg.frame == "anchor" else allx
+    seen = np.concatenate([allx, np.stack([legs[i].x[0] if legs[i].x0 is None else legs[i].x0 for i in fit])])
+    return fx.mean(axis=0), np.maximum(fx.std(axis=0), 1e-6), seen.min(axis=0), seen.max(axis=0)
+
+
 def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, legs: list[LegRecords] | None = None,
           workers: int | None = None, on_epoch: Callable[[], None] | None = None) -> TrainResult:
     """Train a TA-LSTM with ``cfg`` on survey missions flown in ``base_spec``'s setting (its
@@ -407,23 +436,15 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
     t_data = time.perf_counter()
     T = cfg.window
     stride = cfg.data.stride or T
-    fit, val, test = split_missions(len(legs), cfg.train_ratio, cfg.validation_share,
-                                    np.random.default_rng(np.random.SeedSequence([cfg.seed, 0x5B11])))
-    pad = cfg.data.pad
+    fit, val, test = mission_split(cfg, len(legs))
 
-    def windows(ids, stride=stride, offsets=None):
-        w = make_windows(legs, T, stride, ids, offsets, pad=pad)
-        if not cfg.heading_inputs:
-            w = replace(w, Y=np.full_like(w.Y, math.nan))  # zero vectors
-        return to_anchor_frame(w, cfg.data.features) if cfg.frame == "anchor" else w
+    def windows(ids, offsets=None, stride=None):
+        return training_windows(cfg, legs, ids, offsets, stride)
 
     w_fit, w_val, w_test = (windows(ids) for ids in (fit, val, test))
     if len(w_fit) == 0 or len(w_val) == 0:
         raise ConfigError(f"too few windows to train: {len(w_fit)} fit, {len(w_val)} validation (more or longer missions)")
-    allx = np.concatenate([legs[i].x for i in fit])
-    fx = w_fit.X.reshape(-1, w_fit.X.shape[-1]) if cfg.frame == "anchor" else allx  # what the network is fed
-    mean = fx.mean(axis=0)
-    std = np.maximum(fx.std(axis=0), 1e-6)
+    mean, std, input_min, input_max = normalisation(cfg, legs, fit, w_fit)
     norm = lambda w: ((w.X - mean) / std).astype(np.float32)  # noqa: E731
     tensors = lambda w: (torch.as_tensor(norm(w)), headings_to_unit(torch.as_tensor(w.Y, dtype=torch.float32)),  # noqa: E731
                          *_targets(cfg, w))
@@ -465,12 +486,11 @@ def train(cfg: TrainingConfig, base_spec: MissionSpec, progress: bool = True, le
             on_epoch()
     model.eval()
     t_fit = time.perf_counter()
-    seen = np.concatenate([allx, np.stack([legs[i].x[0] if legs[i].x0 is None else legs[i].x0 for i in fit])])
     meta = ModelMeta(n_features=int(X.shape[-1]), window=T, hidden=cfg.hidden, attention=cfg.attention,
                      features=tuple(cfg.data.features), feature_mean=mean, feature_std=std,
                      error_model=ErrorModel(0.0, 1.0, 0), config=cfg,
                      data_hash=data_hash(legs), package_version=package_version(),
-                     input_min=seen.min(axis=0), input_max=seen.max(axis=0), domain=training_domain(cfg, base_spec))
+                     input_min=input_min, input_max=input_max, domain=training_domain(cfg, base_spec))
     err_net, err_hold = calibrate(model, meta, cfg, base_spec, [legs[i].leg for i in val[: cfg.calibration_legs]])
     t_cal = time.perf_counter()
     test_loss, test_deg, _, _ = _evaluate(model, cfg, norm(w_test), w_test)
