@@ -29,6 +29,9 @@ def bench_command(
         help="also fly each mission without its made-up anomalies (the crust stays)")] = True,
     crust: Annotated[bool, typer.Option(
         help="add the real crust (WMMHR2025 degrees 16-133) to every mission")] = False,
+    repeats: Annotated[int, typer.Option(
+        min=1, help="runs per mission, repeat r with run seed seed + i + r·10⁶ (its own sensor "
+                    "noise, currents and navigator draws); the tables then count runs")] = 1,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
 ) -> None:
     """Benchmarks beyond the paper; robustness: success rate and distance on random missions."""
@@ -48,7 +51,7 @@ def bench_command(
                        if m in registered)
     t0 = time.perf_counter()
     tables, fig = run_robustness(out, missions, seed, chosen, backend, workers, progress, scheduler,
-                                 control, regions, crust)
+                                 control, regions, crust, repeats)
     for table in tables:
         typer.echo(table.markdown())
     typer.echo(f"wrote {fig} and {', '.join(f'{t.name}.md' for t in tables)} in "

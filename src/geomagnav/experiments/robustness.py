@@ -19,6 +19,12 @@ seed without the anomalies); every method flies every mission on the process poo
 median miss (the truth distance from the arrival to the destination, every mission), and the
 control's success rate.
 
+``--repeats K`` flies every mission K times, repeat r with run seed ``seed + i + r·10⁶``
+(`REPEAT_SEED_STRIDE`): the same route and anomalies under K draws of the sensor noise, the
+execution noise, the currents and the navigator's own draws. The closed loop amplifies a
+reading's noise into a different track, so one draw per mission can reach or not by chance;
+with K > 1 the tables count runs.
+
 ``--regions world`` (`world_mission`, files ``world-XXXX.toml``) flies missions over every ocean
 basin instead. Mission i is in region ``WORLD_REGIONS[i % 7]`` (paper, north-atlantic,
 south-atlantic, indian, north-pacific-west, north-pacific-east, south-pacific), and draws:
@@ -120,6 +126,7 @@ ENDPOINT_PROBABILITY = 0.25
 ENDPOINT_NT = (120.0, 600.0)
 MAX_DRAWS = 10_000
 CRUST_SUFFIX = "-crust"
+REPEAT_SEED_STRIDE = 1_000_000  # run seed of repeat r of mission i: seed + i + r·stride
 
 
 def random_mission(index: int, seed: int) -> dict[str, Any]:
@@ -293,8 +300,31 @@ ARRIVED_NOTE = ("Reached (success): the map-free stop F(M_k) <= ε within 300 st
                 "position ends within the arrival radius of the destination (2 cruise moves, about 10 km).")
 
 
+def _tile(per_mission: Sequence[Any], runs: int) -> list[Any]:
+    """A per-mission sequence repeated for ``runs`` runs in repeat-major order (`fly`)."""
+    if runs % len(per_mission):
+        raise ValueError(f"{runs} runs are not a whole number of repeats of {len(per_mission)} missions")
+    return list(per_mission) * (runs // len(per_mission))
+
+
 def _ratios(recs: Sequence[dict[str, Any]], straight: Sequence[float]) -> list[float]:
-    return [r["distance_km"] / s for r, s in zip(recs, straight) if r["reached"]]
+    return [r["distance_km"] / s for r, s in zip(recs, _tile(straight, len(recs))) if r["reached"]]
+
+
+def _repeats(results: dict[str, list[dict[str, Any]]], missions: int) -> int:
+    """How many runs of each mission ``results`` holds (`fly`'s ``repeats``)."""
+    return len(next(iter(results.values()))) // missions
+
+
+def _count_header(repeats: int) -> str:
+    return "Runs" if repeats > 1 else "Missions"
+
+
+def _repeat_note(missions: int, repeats: int) -> tuple[str, ...]:
+    if repeats == 1:
+        return ()
+    return (f"Each of the {missions} missions flown {repeats} times, with run seeds seed + i + r·10⁶ "
+            f"(r = 0..{repeats - 1}): the cells count runs.",)
 
 
 def _median_cell(values: Sequence[float], digits: int = 3) -> str:
@@ -322,6 +352,7 @@ def robustness_table(results: dict[str, list[dict[str, Any]]], straight: Sequenc
     """Per method: success rate with its Wilson 95% CI, the distance over the straight line, the
     median miss, and (with ``control``) the success rate on the same routes and noise without
     the anomalies; ``crust``: the missions carry the real crust (name, title and notes say so)."""
+    repeats = _repeats(results, len(straight))
     rows = []
     for m, recs in results.items():
         ratio = _ratios(recs, straight)
@@ -330,7 +361,7 @@ def robustness_table(results: dict[str, list[dict[str, Any]]], straight: Sequenc
                      f"{st.mean:.3f} ± {st.std:.3f}" if st.n > 1 else "—", _median_cell(ratio),
                      _median_cell([as_float(r.get("miss_km")) for r in recs], 1),
                      _rate_cell(recs, "arrived"), *((_rate_cell(control[m]),) if control else ())))
-    header = ("Method", "Missions", "Reached [95% CI]", "Distance / straight line (mean ± std)",
+    header = ("Method", _count_header(repeats), "Reached [95% CI]", "Distance / straight line (mean ± std)",
               "Median ratio", "Median miss (km)", "Arrived [95% CI]",
               *((_control_header(crust),) if control else ()))
     return Table(f"robustness{CRUST_SUFFIX if crust else ''}",
@@ -340,7 +371,7 @@ def robustness_table(results: dict[str, list[dict[str, Any]]], straight: Sequenc
                   "Miss: the truth distance from the arrival to the destination (UTM), every mission.",
                   "Without the anomalies: the same routes, noise and seeds with the anomalies removed "
                   "(what the anomalies cost, apart from the route's geometry).",
-                  *((CRUST_NOTE,) if crust else ())))
+                  *((CRUST_NOTE,) if crust else ()), *_repeat_note(len(straight), repeats)))
 
 
 def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[float],
@@ -350,10 +381,13 @@ def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[fl
     per truth-field group and method; cells as `robustness_table`'s, medians for the ratio.
     Missions with the real crust (`with_crust`) add a note; "without anomalies" counts the
     made-up ones only."""
-    regions = [mission_region(i, "world") for i in range(len(docs))]
-    groups = [truth_group(d) for d in docs]
+    repeats = _repeats(results, len(docs))
+    runs = repeats * len(docs)
+    regions = _tile([mission_region(i, "world") for i in range(len(docs))], runs)
+    groups = _tile([truth_group(d) for d in docs], runs)
+    straight = _tile(straight, runs)
     crust = any(_crust_of(d) for d in docs)
-    header = ("Method", "Missions", "Reached [95% CI]", "Median distance / straight line",
+    header = ("Method", _count_header(repeats), "Reached [95% CI]", "Median distance / straight line",
               "Median miss (km)", "Arrived [95% CI]", *((_control_header(crust),) if control else ()))
     clean = sum(len(d["anomaly"]) == len(_crust_of(d)) for d in docs)
     same = " (their control is the same mission)" if control else ""
@@ -362,7 +396,7 @@ def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[fl
              "every mission.", ARRIVED_NOTE,
              "Truth field: the training field is WMM2020 at 2021.0 (what the learned navigators were "
              "trained and calibrated on); other: IGRF-14, WMM2025 or WMM2020 at another epoch.",
-             *((CRUST_NOTE,) if crust else ()))
+             *((CRUST_NOTE,) if crust else ()), *_repeat_note(len(docs), repeats))
 
     def rows(labels: Sequence[str], order: Sequence[str]) -> tuple[tuple[str, ...], ...]:
         out = []
@@ -441,7 +475,9 @@ def plot_robustness(path: Path, results: dict[str, list[dict[str, Any]]], straig
         a2.set_xticks(range(1, len(methods) + 1), [method_label(m) for m in methods], rotation=20)
         a2.axhline(1.0, color="k", ls="--", lw=1)
         a2.set_ylabel("distance / straight line (reached)")
-        fig.suptitle(f"Robustness over {len(straight)} random missions")
+        runs = _repeats(results, len(straight))
+        fig.suptitle(f"Robustness over {len(straight)} random missions"
+                     + (f", {runs} runs each" if runs > 1 else ""))
         fig.tight_layout()
         return F.save(fig, path)
 
@@ -453,9 +489,10 @@ def plot_world(path: Path, results: dict[str, list[dict[str, Any]]], docs: Seque
 
     plt = F.plt
     methods = list(results)
+    runs = _repeats(results, len(docs)) * len(docs)
     panels = []
-    for labels, order in (([mission_region(i, "world") for i in range(len(docs))], [*WORLD_REGIONS, "all"]),
-                          ([truth_group(d) for d in docs], ["training field", "other model/epoch"])):
+    for labels, order in ((_tile([mission_region(i, "world") for i in range(len(docs))], runs), [*WORLD_REGIONS, "all"]),
+                          (_tile([truth_group(d) for d in docs], runs), ["training field", "other model/epoch"])):
         order = [g for g in order if g == "all" or g in labels]
         grid = np.array([[100 * success_rate(r["reached"] for i, r in enumerate(results[m])
                                              if g in ("all", labels[i]))[0] for m in methods]
@@ -472,7 +509,8 @@ def plot_world(path: Path, results: dict[str, list[dict[str, Any]]], docs: Seque
             ax.set_yticks(range(len(labels)), labels)
             ax.set_xticks(range(len(methods)), [method_label(m) for m in methods], rotation=20)
         fig.colorbar(im, ax=axes, label="success rate (%)", shrink=0.8)
-        fig.suptitle(f"World robustness over {len(docs)} random missions: success rate (%)")
+        fig.suptitle(f"World robustness over {len(docs)} random missions"
+                     + (f", {runs // len(docs)} runs each" if runs > len(docs) else "") + ": success rate (%)")
         return F.save(fig, path)
 
 
@@ -520,18 +558,22 @@ def _check_methods(methods: Sequence[str]) -> None:
 def fly(root: Path, docs: Sequence[dict[str, Any]], seed: int, methods: Sequence[str],
         model_dir: str | None, control: bool = True, *, backend: str = "processes",
         workers: int | None = None, scheduler: str | None = None, progress: bool = True,
-        desc: str = "robustness") -> tuple[dict[str, dict[str, list[dict[str, Any]]]], list[float]]:
-    """Write ``docs`` (and their controls) as mission files under ``root`` and fly every method on
-    each; returns (suffix → method → results in mission order, the missions' straight lines)."""
+        desc: str = "robustness", repeats: int = 1
+        ) -> tuple[dict[str, dict[str, list[dict[str, Any]]]], list[float]]:
+    """Write ``docs`` (and their controls) as mission files under ``root`` and fly every method
+    ``repeats`` times on each (repeat r of mission i with run seed ``seed + i + r·``
+    `REPEAT_SEED_STRIDE`); returns (suffix → method → results, repeat-major in mission order,
+    the missions' straight lines)."""
     from geomagnav.experiments.reproduce import LEARNED, model_context, model_overrides, straight_line_km
 
     ctx = model_context(model_dir)
     tasks: dict[str, dict[str, list[Task]]] = {}
     for suffix, files in _write_docs(root, docs, control).items():
-        tasks[suffix] = {m: [Task(path, m, seed + i, model_overrides(m, model_dir),
+        tasks[suffix] = {m: [Task(path, m, seed + i + r * REPEAT_SEED_STRIDE, model_overrides(m, model_dir),
                                   scenario_sha256=sha, context=ctx if m in LEARNED else None)
-                             for i, (path, sha) in enumerate(files)] for m in methods}
-    straight = [straight_line_km(t.scenario) for t in tasks[""][methods[0]]]
+                             for r in range(repeats) for i, (path, sha) in enumerate(files)]
+                         for m in methods}
+    straight = [straight_line_km(t.scenario) for t in tasks[""][methods[0]][:len(docs)]]
     everything = [t for per in tasks.values() for ts in per.values() for t in ts]
     results, _ = run_tasks(everything, root, backend=backend, workers=workers,
                            scheduler=scheduler, progress=progress, desc=desc)
@@ -543,17 +585,19 @@ def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
                    methods: Sequence[str] = DEFAULT_METHODS, backend: str = "processes",
                    workers: int | None = None, progress: bool = True,
                    scheduler: str | None = None, control: bool = True, regions: str = "paper",
-                   crust: bool = False) -> tuple[list[Table], Path]:
+                   crust: bool = False, repeats: int = 1) -> tuple[list[Table], Path]:
     """Write the missions, fly every method on each (and, with ``control``, on the same missions
     without their made-up anomalies), and write the tables and the figure: ``robustness.*`` for
     the paper's region, ``robustness-world.*`` and ``robustness-world-fields.*`` for ``world``;
     with ``crust`` (every mission over the real crust, `with_crust`) ``robustness-crust.*``,
     ``robustness-world-crust.*`` and ``robustness-world-crust-fields.*``; each with its
-    ``-why`` table (`why_table`)."""
+    ``-why`` table (`why_table`). ``repeats``: runs per mission, each with its own noise (`fly`)."""
     from geomagnav.experiments.reproduce import LEARNED, ensure_model
 
     if missions < 1:
         raise InputError(f"--missions must be >= 1, got {missions}")
+    if repeats < 1:
+        raise InputError(f"--repeats must be >= 1, got {repeats}")
     docs = mission_docs(missions, seed, regions, crust)
     _check_methods(methods)
     cores = check_backend(backend, scheduler, workers)
@@ -562,7 +606,7 @@ def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
     if any(m in LEARNED for m in methods):
         model_dir, _ = ensure_model(root, None, False, cores)
     per, straight = fly(root, docs, seed, methods, model_dir, control, backend=backend,
-                        workers=workers, scheduler=scheduler, progress=progress)
+                        workers=workers, scheduler=scheduler, progress=progress, repeats=repeats)
     suffix = CRUST_SUFFIX if crust else ""
     if regions == "paper":
         tables = [robustness_table(per[""], straight, per.get("-control"), crust),

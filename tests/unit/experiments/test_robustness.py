@@ -6,6 +6,7 @@ files, and tiny end-to-end runs of both.
 import hashlib
 import json
 import math
+import re
 import subprocess
 import sys
 import tomllib
@@ -24,6 +25,7 @@ from geomagnav.experiments.robustness import (
     ISLANDS,
     LEG_KM,
     OTHER_FIELDS,
+    REPEAT_SEED_STRIDE,
     WORLD_REGIONS,
     ZONE_HALF_WIDTH_DEG,
     crust_anomaly,
@@ -168,6 +170,20 @@ def test_tiny_world_benchmark_writes_region_and_truth_field_tables(tmp_path):
     assert len(runs) == 28 and all({"miss_km", "straight_km", "fallback_steps"} <= set(r) for r in runs)
 
 
+def test_repeats_fly_each_mission_with_its_own_noise_seeds_and_count_runs(tmp_path):
+    tables, fig = run_robustness(tmp_path, missions=7, methods=("oracle",), backend="serial",
+                                 progress=False, regions="world", control=False, repeats=2)
+    by_region, by_field, why = tables
+    assert by_region.header[2] == "Runs" and all(r[2] == "2" for r in by_region.rows[:-1])
+    assert by_region.rows[-1][2] == "14" and why.rows[0][2].endswith("/14")
+    assert any("flown 2 times" in n for n in by_region.notes)
+    runs = [json.loads(f.read_text())["result"] for f in (tmp_path / "runs").glob("*.json")]
+    seeds = sorted((r["scenario"].rsplit("/", 1)[-1], r["seed"]) for r in runs)
+    assert seeds == sorted((f"world-{i:04d}", i + r * REPEAT_SEED_STRIDE) for i in range(7) for r in (0, 1))
+    with pytest.raises(InputError, match="--repeats must be >= 1"):
+        run_robustness(tmp_path, missions=1, methods=("oracle",), progress=False, repeats=0)
+
+
 def test_world_missions_over_the_crust_pair_with_the_plain_ones(docs):
     crusted = mission_docs(7, 0, "world", crust=True)
     for plain, doc in zip(docs, crusted):
@@ -222,17 +238,20 @@ def test_random_missions_are_seeded_valid_scenarios(tmp_path):
 
 
 def _missions_sha256(folder: Path) -> str:
+    """The files' hash with every float literal rounded to 12 significant digits: a dipole's
+    moment solves a quadratic in field values, whose last bits differ between numpy builds."""
     h = hashlib.sha256()
     for p in sorted(folder.iterdir()):
-        h.update(p.name.encode() + b"\0" + p.read_bytes())
+        text = re.sub(r"-?\d+\.\d+(e[-+]?\d+)?", lambda m: f"{float(m.group()):.12g}", p.read_text())
+        h.update(p.name.encode() + b"\0" + text.encode())
     return h.hexdigest()
 
 
 def test_mission_files_without_the_crust_are_unchanged(tmp_path):
     """The files of missions 0-1 (and controls) as written without the crust option (tomli-w's
     formatting; their tables parse equal to those of the hand-written writer before it)."""
-    for regions, sha in (("paper", "7676a3440d6a02ad2246e2ea78b53223f49f7c3aa226b668560b172df558642c"),
-                         ("world", "ae9e15188e83f47fd0e8f2c0ac129b09f2d79069e0d11aa42fbd581d6cbd4fd2")):
+    for regions, sha in (("paper", "1d14d97a39adb50f762917d9d2bdfe68c6d25c4442a24055942e6224aa8b480e"),
+                         ("world", "0dc71d74f105ab0229fb0e9f7edd3bdfa5031e61777f99c8c94bed38525e1ebc")):
         write_missions(tmp_path / regions, 2, 0, True, regions)
         assert _missions_sha256(tmp_path / regions / "missions") == sha
 
