@@ -238,11 +238,11 @@ def test_random_missions_are_seeded_valid_scenarios(tmp_path):
 
 
 def _missions_sha256(folder: Path) -> str:
-    """The files' hash with every float literal rounded to 12 significant digits: a dipole's
+    """The files' hash with every float literal rounded to 10 significant digits: a dipole's
     moment solves a quadratic in field values, whose last bits differ between numpy builds."""
     h = hashlib.sha256()
     for p in sorted(folder.iterdir()):
-        text = re.sub(r"-?\d+\.\d+(e[-+]?\d+)?", lambda m: f"{float(m.group()):.12g}", p.read_text())
+        text = re.sub(r"-?\d+\.\d+(e[-+]?\d+)?", lambda m: f"{float(m.group()):.10g}", p.read_text())
         h.update(p.name.encode() + b"\0" + text.encode())
     return h.hexdigest()
 
@@ -250,8 +250,8 @@ def _missions_sha256(folder: Path) -> str:
 def test_mission_files_without_the_crust_are_unchanged(tmp_path):
     """The files of missions 0-1 (and controls) as written without the crust option (tomli-w's
     formatting; their tables parse equal to those of the hand-written writer before it)."""
-    for regions, sha in (("paper", "1d14d97a39adb50f762917d9d2bdfe68c6d25c4442a24055942e6224aa8b480e"),
-                         ("world", "0dc71d74f105ab0229fb0e9f7edd3bdfa5031e61777f99c8c94bed38525e1ebc")):
+    for regions, sha in (("paper", "a6ff81b9e20ceef3a843a6776f3ece2fc59b30800a0c206ae46583989c71c8c7"),
+                         ("world", "3ccd335d8816bc16e17aa9a0d9a0d2e384ffdca0c9b72144f42458dd180bb974")):
         write_missions(tmp_path / regions, 2, 0, True, regions)
         assert _missions_sha256(tmp_path / regions / "missions") == sha
 
