@@ -14,9 +14,10 @@ from geomagnav.learning.io import load_model
 
 @pytest.mark.slow  # the shipped model's whole survey: 11 s
 def test_shipped_model_was_trained_on_this_codes_data():
-    """The survey regenerates to the sidecar's normalisation and input range to 1e-9: numpy's
-    vectorised transcendental functions differ in the last bits between CPUs (AVX-512 or not),
-    so the data's bitwise hash (``data_hash``) holds on the training machine's kind only."""
+    """The survey regenerates to the sidecar's normalisation and input range to 1e-9: its last
+    bits differ between CPUs (numba compiles the field kernel for the host, numpy dispatches its
+    vectorised functions by CPU), so the data's bitwise hash (``data_hash``) holds only on a
+    machine like the one that trained the model."""
     import numpy as np
 
     from geomagnav.sim.scenario import load_scenario

@@ -316,6 +316,12 @@ def _repeats(results: dict[str, list[dict[str, Any]]], missions: int) -> int:
     return len(next(iter(results.values()))) // missions
 
 
+def _run_labels(docs: Sequence[dict[str, Any]], runs: int) -> tuple[list[str], list[str]]:
+    """The region and the truth-field group of each of ``runs`` runs of world missions ``docs``."""
+    return (_tile([mission_region(i, "world") for i in range(len(docs))], runs),
+            _tile([truth_group(d) for d in docs], runs))
+
+
 def _count_header(repeats: int) -> str:
     return "Runs" if repeats > 1 else "Missions"
 
@@ -383,8 +389,7 @@ def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[fl
     made-up ones only."""
     repeats = _repeats(results, len(docs))
     runs = repeats * len(docs)
-    regions = _tile([mission_region(i, "world") for i in range(len(docs))], runs)
-    groups = _tile([truth_group(d) for d in docs], runs)
+    regions, groups = _run_labels(docs, runs)
     straight = _tile(straight, runs)
     crust = any(_crust_of(d) for d in docs)
     header = ("Method", _count_header(repeats), "Reached [95% CI]", "Median distance / straight line",
@@ -475,9 +480,9 @@ def plot_robustness(path: Path, results: dict[str, list[dict[str, Any]]], straig
         a2.set_xticks(range(1, len(methods) + 1), [method_label(m) for m in methods], rotation=20)
         a2.axhline(1.0, color="k", ls="--", lw=1)
         a2.set_ylabel("distance / straight line (reached)")
-        runs = _repeats(results, len(straight))
+        repeats = _repeats(results, len(straight))
         fig.suptitle(f"Robustness over {len(straight)} random missions"
-                     + (f", {runs} runs each" if runs > 1 else ""))
+                     + (f", {repeats} runs each" if repeats > 1 else ""))
         fig.tight_layout()
         return F.save(fig, path)
 
@@ -489,10 +494,10 @@ def plot_world(path: Path, results: dict[str, list[dict[str, Any]]], docs: Seque
 
     plt = F.plt
     methods = list(results)
-    runs = _repeats(results, len(docs)) * len(docs)
+    repeats = _repeats(results, len(docs))
+    regions, groups = _run_labels(docs, repeats * len(docs))
     panels = []
-    for labels, order in ((_tile([mission_region(i, "world") for i in range(len(docs))], runs), [*WORLD_REGIONS, "all"]),
-                          (_tile([truth_group(d) for d in docs], runs), ["training field", "other model/epoch"])):
+    for labels, order in ((regions, [*WORLD_REGIONS, "all"]), (groups, ["training field", "other model/epoch"])):
         order = [g for g in order if g == "all" or g in labels]
         grid = np.array([[100 * success_rate(r["reached"] for i, r in enumerate(results[m])
                                              if g in ("all", labels[i]))[0] for m in methods]
@@ -510,7 +515,7 @@ def plot_world(path: Path, results: dict[str, list[dict[str, Any]]], docs: Seque
             ax.set_xticks(range(len(methods)), [method_label(m) for m in methods], rotation=20)
         fig.colorbar(im, ax=axes, label="success rate (%)", shrink=0.8)
         fig.suptitle(f"World robustness over {len(docs)} random missions"
-                     + (f", {runs // len(docs)} runs each" if runs > len(docs) else "") + ": success rate (%)")
+                     + (f", {repeats} runs each" if repeats > 1 else "") + ": success rate (%)")
         return F.save(fig, path)
 
 

@@ -239,7 +239,7 @@ def test_random_missions_are_seeded_valid_scenarios(tmp_path):
 
 def _missions_sha256(folder: Path) -> str:
     """The files' hash with every float literal rounded to 10 significant digits: a dipole's
-    moment solves a quadratic in field values, whose last bits differ between numpy builds."""
+    moment solves a quadratic in field values, whose last bits differ between CPUs."""
     h = hashlib.sha256()
     for p in sorted(folder.iterdir()):
         text = re.sub(r"-?\d+\.\d+(e[-+]?\d+)?", lambda m: f"{float(m.group()):.10g}", p.read_text())
