@@ -17,7 +17,6 @@ hold-course predictor (the circular mean of the window's headings) instead of th
 from __future__ import annotations
 
 import math
-import warnings
 from collections import deque
 from dataclasses import replace
 from functools import lru_cache
@@ -42,12 +41,11 @@ PAPER_STEM = "model-paper"
 
 class Predictor:
     """A loaded TA-LSTM ready for one-window inference: the anchor frame (if the model uses it),
-    normalisation, a traced graph, outputs in degrees and km (see `__call__`)."""
+    normalisation, eq 23-31 by the compiled kernel of `geomagnav.learning._ta_lstm_kernel`, outputs
+    in degrees and km (see `__call__`)."""
 
     def __init__(self, model, meta):
-        import torch
-
-        from geomagnav.learning.ta_lstm import headings_to_unit, unit_to_headings
+        from geomagnav.learning import _ta_lstm_kernel
 
         self.meta = meta
         self.window = meta.window
@@ -57,47 +55,24 @@ class Predictor:
         self.heading_inputs = cfg.heading_inputs
         self._km_per_unit = cfg.displacement_scale_km if cfg.target == "displacement" else math.nan
         self.anchor_frame = cfg.frame == "anchor"
-        self._to_unit = headings_to_unit
-        self._to_headings = unit_to_headings
-        self._torch = torch
-
-        class _Graph(torch.nn.Module):
-            def __init__(self, m):
-                super().__init__()
-                self.m = m
-
-            def forward(self, x, y):
-                out = self.m(x, y)
-                return out.unit, out.alpha, out.beta
-
-        T, F = meta.window, meta.n_features
-        # check_trace=False: the check only re-traces the module and compares the outputs with
-        # torch.testing, which imports torch.distributed (1.5-3 s of every process that loads a
-        # model, benchmarks/bench_startup.py); the graph it returns is the same, so are the
-        # results (the network has no data-dependent control flow).
-        with torch.inference_mode(False), torch.no_grad(), warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            graph = torch.jit.trace(_Graph(model.eval()), (torch.zeros(1, T, F), torch.zeros(1, T, 2)),
-                                    check_trace=False)
-            self._graph = torch.jit.freeze(graph.eval())
+        self._forward = _ta_lstm_kernel.forward
+        self._attention = bool(model.attention)
+        self._weights = _ta_lstm_kernel.weights_of(model)
 
     def __call__(self, x: np.ndarray, y: np.ndarray):
         """(headings (T,) deg, alpha diagonal (T,), beta of the last decoder step (T,), distance to
         go (T,) km, NaN for heading-trained models) for raw features ``x`` (T, F) and headings ``y``."""
-        torch = self._torch
         x = np.asarray(x, float)
         phi, km = 0.0, self._km_per_unit
         if self.anchor_frame:
             xf, phis, rhos = anchor_frame(x[None], self.meta.features)
             x, phi, km = xf[0], float(phis[0]), float(rhos[0])
-        xt = torch.as_tensor(self.meta.normalise(x), dtype=torch.float32).unsqueeze(0)
-        y = np.asarray(y, float) if self.heading_inputs else np.full(len(y), math.nan)  # NaN: the zero vector
-        yt = self._to_unit(torch.as_tensor(y, dtype=torch.float32)).unsqueeze(0)
-        with torch.no_grad():
-            u, a, b = self._graph(xt, yt)
-        headings = (self._to_headings(u[0].double()).numpy() + phi) % 360.0
-        togo = np.hypot(*u[0].numpy().astype(float).T) * km
-        return headings, torch.diagonal(a[0]).numpy().astype(float), b[0, -1].numpy().astype(float), togo
+        y = np.radians(np.asarray(y, float)) if self.heading_inputs else np.full(len(y), math.nan)
+        yu = np.nan_to_num(np.stack((np.sin(y), np.cos(y)), axis=-1), nan=0.0)  # NaN: the zero vector
+        u, a, b = self._forward(np.ascontiguousarray(self.meta.normalise(x), dtype=float), yu,
+                                self._attention, *self._weights)
+        headings = (np.degrees(np.arctan2(u[:, 0], u[:, 1])) + phi) % 360.0
+        return headings, np.diagonal(a).copy(), b[-1].copy(), np.hypot(u[:, 0], u[:, 1]) * km
 
     def in_range(self, x: np.ndarray) -> bool:
         """Whether every raw feature of the window ``x`` (T, F) lies in the training inputs'
@@ -108,7 +83,7 @@ class Predictor:
 
 @lru_cache(maxsize=8)
 def load_predictor(directory: str | None, stem: str = "model") -> Predictor:
-    """Load and trace a model directory once per process (None → the shipped default)."""
+    """Load a model directory once per process (None → the shipped default)."""
     from geomagnav.learning.io import load_model
 
     return Predictor(*load_model(directory, stem=stem))

@@ -1,0 +1,60 @@
+"""The compiled one-window inference (eq 23-31) against `TALSTM.forward`, its reference."""
+
+import numpy as np
+import pytest
+import torch
+
+from geomagnav.learning import _ta_lstm_kernel as kernel
+from geomagnav.learning.data import anchor_frame
+from geomagnav.learning.io import load_model
+from geomagnav.learning.navigators import Predictor
+from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit
+
+
+def _window(rng, T, F):
+    x = rng.normal(size=(T, F))
+    theta = rng.uniform(0.0, 360.0, T)
+    return x, headings_to_unit(torch.tensor(theta)).numpy()
+
+
+@pytest.mark.parametrize("attention", [True, False])
+@pytest.mark.parametrize("T, F, H", [(20, 6, 20), (7, 5, 9)])
+def test_kernel_is_the_torch_forward_in_float64(attention, T, F, H):
+    torch.manual_seed(1)
+    model = TALSTM(F, T, H, attention=attention).double().eval()
+    weights = kernel.weights_of(model)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        x, y = _window(rng, T, F)
+        with torch.no_grad():
+            ref = model(torch.tensor(x[None]), torch.tensor(y[None]))
+        unit, alpha, beta = kernel.forward(x, y, attention, *weights)
+        np.testing.assert_allclose(unit, ref.unit[0].numpy(), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(alpha, ref.alpha[0].numpy(), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(beta, ref.beta[0].numpy(), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("stem", ["model", "model-no-attention", "model-paper"])
+def test_predictor_matches_the_shipped_float32_network(stem):
+    model, meta = load_model(None, stem=stem)[:2]
+    model.eval()
+    predictor = Predictor(model, meta)
+    rng = np.random.default_rng(3)
+    T, F = meta.window, meta.n_features
+    for _ in range(5):
+        x = rng.normal(size=(T, F)) * meta.feature_std + meta.feature_mean
+        theta = rng.uniform(0.0, 360.0, T)
+        theta[:3] = np.nan  # padded records: no heading, the zero vector
+        headings, alpha_diag, beta_last, _ = predictor(x, theta)
+        xn, phi = x, 0.0
+        if predictor.anchor_frame:
+            xf, phis, _ = anchor_frame(x[None], meta.features)
+            xn, phi = xf[0], float(phis[0])
+        y = theta if predictor.heading_inputs else np.full(T, np.nan)
+        with torch.no_grad():
+            ref = model(torch.tensor(meta.normalise(xn)[None], dtype=torch.float32),
+                        headings_to_unit(torch.tensor(y, dtype=torch.float32))[None])
+        wrapped = (headings - (ref.headings[0].double().numpy() + phi) + 180.0) % 360.0 - 180.0
+        assert np.abs(wrapped).max() < 1e-3
+        np.testing.assert_allclose(alpha_diag, torch.diagonal(ref.alpha[0]).numpy(), atol=1e-5)
+        np.testing.assert_allclose(beta_last, ref.beta[0, -1].numpy(), atol=1e-5)
