@@ -4,8 +4,8 @@ Run: .venv/bin/python benchmarks/bench_ta_lstm.py [--skip-training] [--steps N]
 
 Budgets: `geomagnav train` with the geomagnav preset (the paper's hyper-parameters, compiled fit; both
 networks, survey data included) <= 120 s on this 2-core machine, <= 60 s for each network; the network
-adds <= 2 ms per navigation step (attention-dr step minus gradient-2d step on paper-clean, and the bare
-traced forward pass). One training batch (20 windows: forward, autograd backward, Adam step) is timed
+adds <= 2 ms per navigation step (attention-dr step minus gradient-2d step on paper-clean, and the
+one-window prediction, timed beside PyTorch's eager and traced forward of the same network). One training batch (20 windows: forward, autograd backward, Adam step) is timed
 for each network, eager and compiled side by side (the compiled build is made, or read from its cache,
 before timing; the seconds that took are printed). The machine may be shared: the load average is
 printed beside the timings.
@@ -82,19 +82,57 @@ def bench_batch(n: int) -> dict:
 
 
 def bench_forward(n: int) -> dict:
-    from geomagnav.learning.navigators import load_predictor
+    """ms per one-window prediction: the `Predictor` (the compiled kernel, with the anchor frame,
+    normalisation and unit conversions), beside PyTorch on the same network and window: eager
+    under inference mode, and a traced, frozen TorchScript graph (the `Predictor` before the
+    kernel)."""
+    import warnings
 
-    p = load_predictor(None)
-    T, F = p.meta.window, p.meta.n_features
+    import torch
+
+    from geomagnav.learning.io import load_model
+    from geomagnav.learning.navigators import Predictor
+
+    model, meta = load_model(None)[:2]
+    model.eval()
+    p = Predictor(model, meta)
+    T, F = meta.window, meta.n_features
     rng = np.random.default_rng(0)
-    x = rng.normal(size=(T, F)) * p.meta.feature_std + p.meta.feature_mean
+    x = rng.normal(size=(T, F)) * meta.feature_std + meta.feature_mean
     y = rng.uniform(0, 360, T)
-    for _ in range(20):
-        p(x, y)
-    t0 = time.perf_counter()
-    for _ in range(n):
-        p(x, y)
-    return {"forward_ms": (time.perf_counter() - t0) / n * 1e3}
+    xt, yt = torch.randn(1, T, F), torch.randn(1, T, 2)
+
+    class Unit(torch.nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.m = model
+
+        def forward(self, a, b):
+            out = self.m(a, b)
+            return out.unit, out.alpha, out.beta
+
+    with torch.no_grad(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        graph = torch.jit.freeze(torch.jit.trace(Unit().eval(), (xt, yt), check_trace=False))
+
+    def eager():
+        with torch.inference_mode():
+            model(xt, yt)
+
+    def traced():
+        with torch.no_grad():
+            graph(xt, yt)
+
+    out = {}
+    for key, f in (("forward_ms", lambda: p(x, y)), ("torch_eager_forward_ms", eager),
+                   ("torch_traced_forward_ms", traced)):
+        for _ in range(20):
+            f()
+        t0 = time.perf_counter()
+        for _ in range(n):
+            f()
+        out[key] = (time.perf_counter() - t0) / n * 1e3
+    return out
 
 
 def bench_steps(repeats: int) -> dict:
@@ -135,9 +173,13 @@ def main() -> None:
     for k, v in results.items():
         print(f"{k:36s} {v:10.3f}" if isinstance(v, float) else f"{k:36s} {v:10d}")
     if "train_wall_s" in results:
-        each = max(results["model_total_s"], results["model-no-attention_total_s"])
+        stems = ("model", "model-no-attention")
+        with_survey = max(results[f"{s}_total_s"] for s in stems)
+        own = max(results[f"{s}_total_s"] - results[f"{s}_survey_data_s"] for s in stems)
         print(f"training <= 120 s: {'yes' if results['train_wall_s'] <= 120 else 'NO'} (both networks, survey "
-              f"data, fit and calibration); each network <= 60 s: {'yes' if each <= 60 else 'NO'} ({each:.1f} s)")
+              f"data, fit and calibration); each network <= 60 s: {'yes' if own <= 60 else 'NO'} ({own:.1f} s "
+              f"its own fit and calibration; {with_survey:.1f} s with the survey both share: "
+              f"{'yes' if with_survey <= 60 else 'NO'})")
     print(f"network <= 2 ms per step: {'yes' if results['network_added_ms'] <= 2.0 else 'NO'}")
 
 
