@@ -8,11 +8,14 @@ The coordinates are taken on the ellipsoid as given (no datum shift), as MATLAB 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pyproj
 
 from geomagnav.core.errors import InputError
-from geomagnav.core.validators import as_float_array, scalar_or_array, validate_position
+from geomagnav.core.validators import (as_float_array, is_scalar, scalar_or_array, valid_scalar_position,
+                                       validate_position)
 
 __all__ = ["UTMProjection", "available_ellipsoids", "utm_zone"]
 
@@ -86,6 +89,11 @@ class UTMProjection:
         [-180, 360], or a point 90° or more from the zone's central meridian (where transverse
         Mercator is undefined).
         """
+        if (is_scalar(lat) and is_scalar(lon) and valid_scalar_position(lat, lon, 0.0)
+                and abs((lon - self.central_meridian + 180.0) % 360.0 - 180.0) < 90.0):
+            easting, northing = self._proj(float(lon), float(lat))  # one point: pyproj's scalar path
+            if math.isfinite(easting) and math.isfinite(northing):
+                return float(easting), float(northing)
         lat_a, lon_a, _ = validate_position(lat, lon, 0.0)
         lat_a, lon_a = _broadcast("lat, lon", lat_a, lon_a)
         off = np.abs((lon_a - self.central_meridian + 180.0) % 360.0 - 180.0)
@@ -131,6 +139,11 @@ class UTMProjection:
 
     def inverse(self, easting, northing):
         """(easting, northing) in metres → geodetic (lat, lon) in degrees."""
+        if is_scalar(easting) and is_scalar(northing) and math.isfinite(easting) and math.isfinite(northing):
+            lon, lat = self._proj(float(easting), float(northing), inverse=True)  # one point: pyproj's scalar path
+            if not (math.isfinite(lat) and math.isfinite(lon)):
+                raise InputError("easting/northing outside the projection's domain")
+            return float(lat), float(lon)
         e_a, n_a = _broadcast("easting, northing", as_float_array("easting", easting), as_float_array("northing", northing))
         lon, lat = self._proj(e_a, n_a, inverse=True)
         lat, lon = np.asarray(lat), np.asarray(lon)

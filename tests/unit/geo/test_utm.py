@@ -51,6 +51,11 @@ def test_arrays_match_scalars(utm53):
     lat, lon = utm53.inverse(easting, northing)
     np.testing.assert_allclose(lat, lats, atol=1e-9)
     np.testing.assert_allclose(lon, lons, atol=1e-9)
+    for k in range(2):  # the one-point path gives the array path's bits, as Python floats
+        point = utm53.inverse(float(easting[k]), float(northing[k]))
+        assert point == (lat[k], lon[k]) and all(type(v) is float for v in point)
+        assert utm53.inverse(np.float64(easting[k]), int(northing[k])) == tuple(
+            float(v) for v in utm53.inverse(np.array(easting[k]), np.array(float(int(northing[k])))))
 
 
 @settings(max_examples=200, deadline=None, derandomize=True)
