@@ -11,9 +11,9 @@ over the first method. ``--src`` (repeatable) times the same commands with other
 (``DIR`` on PYTHONPATH; e.g. a worktree of the code before a change), interleaved with the others,
 for a before/after comparison under the same load. The machine may be shared: the load average is printed beside the timings.
 
-The budget of item 10 of the report/CLI review: the excess of ``attention-dr`` over
-``gradient-2d`` is the import of torch, loading the shipped model and the network's steps;
-nothing else (no graph tracing per process).
+The excess of ``attention-dr`` over ``gradient-2d`` should be loading the shipped model (NumPy
+and its compiled kernel, cached on disk; PyTorch is not imported in flight) and the network's
+steps, nothing else.
 """
 
 from __future__ import annotations

@@ -95,7 +95,7 @@ def bench_forward(n: int) -> dict:
 
     model, meta = load_model(None)[:2]
     model.eval()
-    p = Predictor(model, meta)
+    p = Predictor(model.state_dict(), meta)
     T, F = meta.window, meta.n_features
     rng = np.random.default_rng(0)
     x = rng.normal(size=(T, F)) * meta.feature_std + meta.feature_mean

@@ -29,11 +29,24 @@ WEIGHT_NAMES = (
 )
 
 
-def weights_of(model) -> tuple[np.ndarray, ...]:
-    """The float64, C-contiguous weights of a `TALSTM` in `WEIGHT_NAMES` order."""
-    state = model.state_dict()
-    return tuple(np.ascontiguousarray(state[name].detach().cpu().numpy(), dtype=np.float64)
-                 for name in WEIGHT_NAMES)
+def weight_shapes(n_features: int, window: int, hidden: int) -> dict[str, tuple[int, ...]]:
+    """The shape of each `TALSTM` parameter for F = ``n_features``, T = ``window`` and
+    H = ``hidden`` (eq 11-31; tested against the module's own)."""
+    F, T, H = n_features, window, hidden
+    cell = lambda name, n_in: {f"{name}.weight_ih": (4 * H, n_in), f"{name}.weight_hh": (4 * H, H),  # noqa: E731
+                               f"{name}.bias_ih": (4 * H,), f"{name}.bias_hh": (4 * H,)}
+    return {**cell("encoder", F), **cell("decoder", H),
+            "W_e.weight": (H, 2 * H), "U_e.weight": (H, F + 2), "U_e.bias": (H,), "V_e.weight": (1, H),
+            "W_d.weight": (H, 2 * H), "U_d.weight": (H, H), "U_d.bias": (H,), "V_d.weight": (1, H),
+            "W_n.weight": (H, F + H + 2), "W_n.bias": (H,),
+            "W_y.weight": (H, 2 * H), "W_y.bias": (H,), "V_y.weight": (2 * T, H), "V_y.bias": (2 * T,)}
+
+
+def kernel_weights(state) -> tuple[np.ndarray, ...]:
+    """``forward``'s weight arguments, float64 and C-contiguous, from a mapping of `TALSTM`
+    parameter name → array: a model file's (`geomagnav.learning.io.load_weights`) or a module's
+    ``state_dict()``."""
+    return tuple(np.ascontiguousarray(np.asarray(state[name]), dtype=np.float64) for name in WEIGHT_NAMES)
 
 
 @njit(cache=True)

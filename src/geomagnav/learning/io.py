@@ -272,36 +272,48 @@ def _meta_from_sidecar(side: Sidecar, where: Path) -> ModelMeta:
                      domain=side.domain)
 
 
-def load_model(directory: str | Path | None = None, stem: str = "model"):
-    """Load (TALSTM in eval mode, ModelMeta) from ``directory`` (None → the shipped default).
+def load_weights(directory: str | Path | None = None, stem: str = "model") -> tuple[dict[str, np.ndarray], ModelMeta]:
+    """Load (float32 weights by `TALSTM` parameter name, ModelMeta) from ``directory`` (None →
+    the shipped default) with NumPy alone, for inference without PyTorch.
 
     Raises ModelFileError when a file is missing or corrupt, the weights do not match the
-    sidecar's hash, or a tensor's name or shape does not match the architecture.
+    sidecar's hash, or a tensor's name, shape or dtype does not match the architecture
+    (`geomagnav.learning._ta_lstm_kernel.weight_shapes`), or holds a non-finite value.
     """
-    import torch
     from safetensors import SafetensorError
-    from safetensors.torch import load
+    from safetensors.numpy import load
 
-    from geomagnav.learning.ta_lstm import TALSTM
+    from geomagnav.learning._ta_lstm_kernel import weight_shapes
 
     wp, sp = model_files(directory if directory is not None else default_model_dir(), stem)
     side, raw = read_signed_files(wp, sp, Sidecar, FORMAT)
     meta = _meta_from_sidecar(side, sp)
     try:
         tensors = load(raw)
-    except (SafetensorError, ValueError, RuntimeError) as exc:
+    except (SafetensorError, ValueError, RuntimeError, TypeError) as exc:
         raise ModelFileError(f"{wp}: corrupt safetensors file: {exc}") from None
-    model = TALSTM(meta.n_features, meta.window, meta.hidden, attention=meta.attention)
-    expected = model.state_dict()
+    expected = weight_shapes(meta.n_features, meta.window, meta.hidden)
     if set(tensors) != set(expected):
         missing, extra = sorted(set(expected) - set(tensors)), sorted(set(tensors) - set(expected))
         raise ModelFileError(f"{wp}: tensor names do not match the architecture (missing {missing}, unexpected {extra})")
     for name, t in tensors.items():
-        if tuple(t.shape) != tuple(expected[name].shape) or t.dtype != expected[name].dtype:
-            raise ModelFileError(f"{wp}: tensor {name} has shape {tuple(t.shape)} {t.dtype}, "
-                                 f"architecture needs {tuple(expected[name].shape)} {expected[name].dtype}")
-        if not bool(torch.isfinite(t).all()):
+        if t.shape != expected[name] or t.dtype != np.float32:
+            raise ModelFileError(f"{wp}: tensor {name} has shape {t.shape} {t.dtype}, "
+                                 f"architecture needs {expected[name]} float32")
+        if not np.all(np.isfinite(t)):
             raise ModelFileError(f"{wp}: tensor {name} has non-finite values")
-    model.load_state_dict(tensors)
+    return tensors, meta
+
+
+def load_model(directory: str | Path | None = None, stem: str = "model"):
+    """Load (TALSTM in eval mode, ModelMeta) from ``directory`` (None → the shipped default),
+    checked as `load_weights` checks it."""
+    import torch
+
+    from geomagnav.learning.ta_lstm import TALSTM
+
+    tensors, meta = load_weights(directory, stem)
+    model = TALSTM(meta.n_features, meta.window, meta.hidden, attention=meta.attention)
+    model.load_state_dict({name: torch.from_numpy(t.copy()) for name, t in tensors.items()})
     model.eval()
     return model, meta

@@ -44,7 +44,9 @@ class Predictor:
     normalisation, eq 23-31 by the compiled kernel of `geomagnav.learning._ta_lstm_kernel`, outputs
     in degrees and km (see `__call__`)."""
 
-    def __init__(self, model, meta):
+    def __init__(self, state, meta):
+        """``state``: the network's weights by parameter name (`geomagnav.learning.io.load_weights`,
+        or a `TALSTM`'s ``state_dict()``); ``meta`` its `ModelMeta`."""
         from geomagnav.learning import _ta_lstm_kernel
 
         self.meta = meta
@@ -56,8 +58,8 @@ class Predictor:
         self._km_per_unit = cfg.displacement_scale_km if cfg.target == "displacement" else math.nan
         self.anchor_frame = cfg.frame == "anchor"
         self._forward = _ta_lstm_kernel.forward
-        self._attention = bool(model.attention)
-        self._weights = _ta_lstm_kernel.weights_of(model)
+        self._attention = bool(meta.attention)
+        self._weights = _ta_lstm_kernel.kernel_weights(state)
 
     def __call__(self, x: np.ndarray, y: np.ndarray):
         """(headings (T,) deg, alpha diagonal (T,), beta of the last decoder step (T,), distance to
@@ -84,9 +86,9 @@ class Predictor:
 @lru_cache(maxsize=8)
 def load_predictor(directory: str | None, stem: str = "model") -> Predictor:
     """Load a model directory once per process (None → the shipped default)."""
-    from geomagnav.learning.io import load_model
+    from geomagnav.learning.io import load_weights
 
-    return Predictor(*load_model(directory, stem=stem))
+    return Predictor(*load_weights(directory, stem=stem))
 
 
 class LearnedParams(NavigatorParams):

@@ -252,7 +252,7 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
     from geomagnav.core.registry import navigator_class
     from geomagnav.learning.navigators import MLEGate, Predictor
 
-    predictor = Predictor(model, meta)
+    predictor = Predictor(model.state_dict(), meta)
     fits = []
     runs = [(navigator_class(navigator), legs_ab)]
     if hold:

@@ -6,7 +6,7 @@ import torch
 
 from geomagnav.learning import _ta_lstm_kernel as kernel
 from geomagnav.learning.data import anchor_frame
-from geomagnav.learning.io import load_model
+from geomagnav.learning.io import load_model, load_weights
 from geomagnav.learning.navigators import Predictor
 from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit
 
@@ -22,7 +22,7 @@ def _window(rng, T, F):
 def test_kernel_is_the_torch_forward_in_float64(attention, T, F, H):
     torch.manual_seed(1)
     model = TALSTM(F, T, H, attention=attention).double().eval()
-    weights = kernel.weights_of(model)
+    weights = kernel.kernel_weights(model.state_dict())
     rng = np.random.default_rng(0)
     for _ in range(5):
         x, y = _window(rng, T, F)
@@ -38,7 +38,7 @@ def test_kernel_is_the_torch_forward_in_float64(attention, T, F, H):
 def test_predictor_matches_the_shipped_float32_network(stem):
     model, meta = load_model(None, stem=stem)[:2]
     model.eval()
-    predictor = Predictor(model, meta)
+    predictor = Predictor(model.state_dict(), meta)
     rng = np.random.default_rng(3)
     T, F = meta.window, meta.n_features
     for _ in range(5):
@@ -58,3 +58,23 @@ def test_predictor_matches_the_shipped_float32_network(stem):
         assert np.abs(wrapped).max() < 1e-3
         np.testing.assert_allclose(alpha_diag, torch.diagonal(ref.alpha[0]).numpy(), atol=1e-5)
         np.testing.assert_allclose(beta_last, ref.beta[0, -1].numpy(), atol=1e-5)
+
+
+@pytest.mark.parametrize("T, F, H", [(20, 6, 20), (7, 5, 9)])
+def test_weight_shapes_are_the_modules(T, F, H):
+    expected = {name: tuple(t.shape) for name, t in TALSTM(F, T, H).state_dict().items()}
+    assert kernel.weight_shapes(F, T, H) == expected
+    assert set(kernel.WEIGHT_NAMES) == set(expected)
+
+
+@pytest.mark.parametrize("stem", ["model", "model-no-attention", "model-paper"])
+def test_numpy_weights_are_the_torch_models(stem):
+    weights, meta = load_weights(None, stem)
+    model, meta_t = load_model(None, stem=stem)
+    assert repr(meta) == repr(meta_t)
+    for name, t in model.state_dict().items():
+        np.testing.assert_array_equal(weights[name], t.numpy())
+    x = np.random.default_rng(0).normal(size=(meta.window, meta.n_features)) * meta.feature_std + meta.feature_mean
+    y = np.linspace(0.0, 350.0, meta.window)
+    for a, b in zip(Predictor(weights, meta)(x, y), Predictor(model.state_dict(), meta)(x, y)):
+        np.testing.assert_array_equal(a, b)
