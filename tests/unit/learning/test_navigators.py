@@ -200,3 +200,17 @@ def test_model_and_policy_paths_are_relative_to_the_scenario_file(tmp_path, monk
     assert sc.method_params("attention-dr")["model"] == str(mission_dir / "net")
     assert sc.method_params("td3-gradient")["policy"] == "/abs/policies"  # absolute: as written
     assert sc.navigator("attention-dr").predictor.meta.window == 20  # loaded from project/net
+
+
+@pytest.mark.parametrize("method", ["attention-dr", "attention-dr-paper", "lstm-no-attention"])
+def test_flight_does_not_import_torch(method):
+    """The networks fly on NumPy weights in the compiled kernel: a navigation process never
+    imports PyTorch (its import is most of a process's start-up)."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from geomagnav.experiments.run import run_scenario; "
+            f"r = run_scenario('paper-clean', {method!r}, 0, warn_domain=False)[1]; "
+            "print(r.steps, 'torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert int(out[0]) > 0 and out[1] == "False"
