@@ -1,4 +1,4 @@
-"""benchmarks/bench_probes.py, bench_training_runs.py and bench_ladder.py: their settings, caches and table cells."""
+"""benchmarks/bench_probes.py, bench_training_runs.py, bench_ladder.py and bench_truth_field.py: their settings, caches and table cells."""
 
 
 def _load(repo, name: str):
@@ -81,3 +81,20 @@ def test_ladder_rungs_fly_each_network_with_a_gate_fitted_on_the_heading_it_stee
     assert all(r[2]["warmup_steps"] == 0 for r in rungs[4:-1])  # the warm-up is the last rung's one change
     for _, method, params in rungs:  # every rung is a valid [methods.<method>] table
         (PaperParams if method == "attention-dr-paper" else LearnedParams)(**params)
+
+
+def test_truth_field_benchmark_moves_a_mission_to_the_training_field_and_nothing_else(repo, tmp_path):
+    import tomllib
+
+    from geomagnav.experiments.robustness import TRAINING_FIELD, write_missions
+    from geomagnav.sim.scenario import load_scenario
+
+    bench = _load(repo, "bench_truth_field")
+    paths = [p for p, _ in write_missions(tmp_path, 12, 3000, control=False, regions="world")[""]]
+    other = [p for p in paths if (lambda d: (d["field"]["model"], d["mission"]["epoch"]))(
+        tomllib.loads(open(p).read())) != TRAINING_FIELD]
+    assert other  # a third of the missions on average
+    own, moved = load_scenario(other[0]), load_scenario(other[0], bench.SWAP)
+    assert (moved.config.field.model, moved.spec.epoch) == TRAINING_FIELD
+    assert (own.spec.start, own.spec.waypoints, own.config.sensors) == (moved.spec.start, moved.spec.waypoints,
+                                                                       moved.config.sensors)
