@@ -290,8 +290,10 @@ def load_weights(directory: str | Path | None = None, stem: str = "model") -> tu
     meta = _meta_from_sidecar(side, sp)
     try:
         tensors = load(raw)
-    except (SafetensorError, ValueError, RuntimeError, TypeError) as exc:
+    except (SafetensorError, ValueError, RuntimeError) as exc:
         raise ModelFileError(f"{wp}: corrupt safetensors file: {exc}") from None
+    except KeyError as exc:  # safetensors.numpy: a dtype NumPy has no type for (BF16, F8_*)
+        raise ModelFileError(f"{wp}: a tensor has dtype {exc.args[0]}, architecture needs float32") from None
     expected = weight_shapes(meta.n_features, meta.window, meta.hidden)
     if set(tensors) != set(expected):
         missing, extra = sorted(set(expected) - set(tensors)), sorted(set(tensors) - set(expected))

@@ -96,6 +96,24 @@ def test_mismatched_sidecar_is_refused(saved, tmp_path):
         load_model(d)
 
 
+@pytest.mark.parametrize("dtype, name", [(torch.float64, "float64"), (torch.bfloat16, "BF16")])
+def test_weights_of_another_dtype_are_refused_by_name(saved, tmp_path, dtype, name):
+    from safetensors.torch import save
+
+    d = _copy(saved, tmp_path)
+    w, s = model_files(d)
+    header_len = int.from_bytes(w.read_bytes()[:8], "little")
+    metadata = json.loads(w.read_bytes()[8 : 8 + header_len])["__metadata__"]
+    state = {k: v.to(dtype) for k, v in load_model(saved[0])[0].state_dict().items()}
+    w.write_bytes(save(state, metadata=metadata))
+    side = json.loads(s.read_text())
+    s.write_text(json.dumps({**side, "sha256": content_sha256(side, w.read_bytes())}))  # re-signed
+    with pytest.raises(ModelFileError, match=f"{name}.*architecture needs .*float32"):
+        model_io.load_weights(d)
+    with pytest.raises(ModelFileError, match="float32"):
+        load_model(d)
+
+
 def test_missing_files_are_refused(saved, tmp_path):
     with pytest.raises(ModelFileError, match="not found"):
         load_model(tmp_path)
