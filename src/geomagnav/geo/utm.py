@@ -141,9 +141,8 @@ class UTMProjection:
         """(easting, northing) in metres → geodetic (lat, lon) in degrees."""
         if is_scalar(easting) and is_scalar(northing) and math.isfinite(easting) and math.isfinite(northing):
             lon, lat = self._proj(float(easting), float(northing), inverse=True)  # one point: pyproj's scalar path
-            if not (math.isfinite(lat) and math.isfinite(lon)):
-                raise InputError("easting/northing outside the projection's domain")
-            return float(lat), float(lon)
+            if math.isfinite(lat) and math.isfinite(lon):
+                return float(lat), float(lon)
         e_a, n_a = _broadcast("easting, northing", as_float_array("easting", easting), as_float_array("northing", northing))
         lon, lat = self._proj(e_a, n_a, inverse=True)
         lat, lon = np.asarray(lat), np.asarray(lon)
