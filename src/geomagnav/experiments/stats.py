@@ -11,6 +11,10 @@ lower end can fall below 0. We clip it at the bound (`summarize(..., lower=0.0)`
 impossible values are removed. The upper end, the mean and the std are unchanged. (A log-scale
 or bootstrap interval would also respect the bound, but changes the interval's meaning and, with
 2-10 runs, is no better founded.) The tables say so in their notes.
+
+Paired successes. Two arms flown on the same runs (a run reached or not in each) are compared by
+McNemar's exact test: of the b runs reached in the first arm only and the c reached in the second
+only, b is Binomial(b + c, 1/2) when the arms do not differ (`paired_success`).
 """
 
 from __future__ import annotations
@@ -84,6 +88,28 @@ def relative_change(ours: float, reference: float) -> float:
     if reference == 0 or not math.isfinite(reference):
         return math.nan
     return (ours - reference) / reference
+
+
+@dataclass(frozen=True)
+class PairedSuccess:
+    """Two arms on the same ``n`` runs: successes in each (``first``, ``second``), the discordant
+    runs (``first_only``, ``second_only``) and McNemar's exact two-sided p-value."""
+
+    n: int
+    first: int
+    second: int
+    first_only: int
+    second_only: int
+    p_value: float
+
+
+def paired_success(pairs: Iterable[tuple[bool, bool]]) -> PairedSuccess:
+    """McNemar's exact test of (first arm reached, second arm reached) pairs: the two-sided
+    binomial test of the first-only count among the discordant runs at 1/2 (p = 1 without any)."""
+    a = np.asarray([tuple(map(bool, p)) for p in pairs], dtype=bool).reshape(-1, 2)
+    b, c = int(np.sum(a[:, 0] & ~a[:, 1])), int(np.sum(~a[:, 0] & a[:, 1]))
+    p = float(_st.binomtest(b, b + c, 0.5).pvalue) if b + c else 1.0
+    return PairedSuccess(len(a), int(a[:, 0].sum()), int(a[:, 1].sum()), b, c, p)
 
 
 def success_rate(flags: Iterable[bool], confidence: float = 0.95) -> tuple[float, float, float]:

@@ -7,7 +7,7 @@ import pytest
 from scipy import stats as st
 
 from geomagnav.core.errors import InputError
-from geomagnav.experiments.stats import as_float, relative_change, success_rate, summarize
+from geomagnav.experiments.stats import as_float, paired_success, relative_change, success_rate, summarize
 
 
 def test_summarize_matches_scipy_t_interval():
@@ -25,3 +25,14 @@ def test_summarize_matches_scipy_t_interval():
     assert math.isnan(as_float(None)) and math.isnan(as_float("x")) and as_float(True) == 1.0
     p, lo, hi = success_rate([True] * 10)
     assert p == 1.0 and 0.6 < lo < 1.0 and hi == 1.0
+
+
+def test_paired_success_is_mcnemars_exact_test():
+    # 2 runs reached only in the first arm, 8 only in the second, 5 in both, 3 in neither
+    pairs = [(True, False)] * 2 + [(False, True)] * 8 + [(True, True)] * 5 + [(False, False)] * 3
+    r = paired_success(pairs)
+    assert (r.n, r.first, r.second, r.first_only, r.second_only) == (18, 7, 13, 2, 8)
+    assert r.p_value == pytest.approx(2 * (1 + 10 + 45) / 2**10)  # 2·P(X <= 2), X ~ Binomial(10, 1/2)
+    assert paired_success([(b, a) for a, b in pairs]).p_value == pytest.approx(r.p_value)
+    assert paired_success([(True, True), (False, False)]).p_value == 1.0  # no discordant run
+    assert paired_success([]).n == 0
