@@ -98,3 +98,10 @@ def test_truth_field_benchmark_moves_a_mission_to_the_training_field_and_nothing
     assert (moved.config.field.model, moved.spec.epoch) == TRAINING_FIELD
     assert (own.spec.start, own.spec.waypoints, own.config.sensors) == (moved.spec.start, moved.spec.waypoints,
                                                                        moved.config.sensors)
+
+
+def test_truth_field_benchmark_rows_count_the_discordant_runs(repo):
+    bench = _load(repo, "bench_truth_field")
+    runs = [(True, True)] * 6 + [(True, False)] * 3 + [(False, True)]
+    (row,) = bench._rows("all", {("broyden", "with anomalies"): runs})
+    assert row == "| all | broyden | with anomalies | 9/10 (90.0%) | 7/10 (70.0%) | 3 | 1 | 0.62 |"
