@@ -1,4 +1,4 @@
-"""benchmarks/bench_probes.py, bench_training_runs.py, bench_ladder.py and bench_truth_field.py: their settings, caches and table cells."""
+"""benchmarks/bench_probes.py, bench_training_runs.py, bench_ladder.py, bench_truth_field.py and bench_weak_gradient.py: their settings, caches and table cells."""
 
 
 def _load(repo, name: str):
@@ -105,3 +105,13 @@ def test_truth_field_benchmark_rows_count_the_discordant_runs(repo):
     runs = [(True, True)] * 6 + [(True, False)] * 3 + [(False, True)]
     (row,) = bench._rows("all", {("broyden", "with anomalies"): runs})
     assert row == "| all | broyden | with anomalies | 9/10 (90.0%) | 7/10 (70.0%) | 3 | 1 | 0.62 |"
+
+
+def test_weak_gradient_benchmark_recovers_a_noiseless_field(repo):
+    import numpy as np
+
+    bench = _load(repo, "bench_weak_gradient")
+    ratios, along = bench.simulate(0.25, 0.54, 8.2, 0.0, 5.0, 20, 200.0, 3, np.random.default_rng(0))
+    assert np.allclose(ratios, 1.0) and np.allclose(along, 0.54)  # no noise: J and Δ exact
+    noisy, _ = bench.simulate(0.25, 0.54, 8.2, 4.1, 5.0, 20, 200.0, 20, np.random.default_rng(0))
+    assert np.std(noisy) > 0.05  # the noise reaches Δ along the weak direction
