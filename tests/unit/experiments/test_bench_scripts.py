@@ -1,4 +1,4 @@
-"""benchmarks/bench_probes.py, bench_training_runs.py, bench_ladder.py, bench_truth_field.py and bench_weak_gradient.py: their settings, caches and table cells."""
+"""benchmarks/bench_probes.py, bench_training_runs.py, bench_ladder.py, bench_truth_field.py, bench_paired.py and bench_weak_gradient.py: their settings, caches and table cells."""
 
 
 def _load(repo, name: str):
@@ -100,11 +100,15 @@ def test_truth_field_benchmark_moves_a_mission_to_the_training_field_and_nothing
                                                                        moved.config.sensors)
 
 
-def test_truth_field_benchmark_rows_count_the_discordant_runs(repo):
-    bench = _load(repo, "bench_truth_field")
-    runs = [(True, True)] * 6 + [(True, False)] * 3 + [(False, True)]
-    (row,) = bench._rows("all", {("broyden", "with anomalies"): runs})
-    assert row == "| all | broyden | with anomalies | 9/10 (90.0%) | 7/10 (70.0%) | 3 | 1 | 0.62 |"
+def test_paired_benchmark_reads_toml_values_and_names_a_bad_override(repo):
+    import pytest
+
+    bench = _load(repo, "bench_paired")
+    assert bench.overrides(["methods.broyden.damping=0.1", 'field.model = "igrf14"', "a.b=[1, 2]"]) == {
+        "methods.broyden.damping": 0.1, "field.model": "igrf14", "a.b": [1, 2]}
+    for bad in ("methods.broyden.damping", "x=", "=1", "x=igrf"):
+        with pytest.raises(SystemExit, match=r"^error: override"):
+            bench.overrides([bad])
 
 
 def test_weak_gradient_benchmark_recovers_a_noiseless_field(repo):

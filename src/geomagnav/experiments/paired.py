@@ -1,0 +1,115 @@
+"""Two settings flown on the same world missions: a paired comparison, run by run.
+
+`geomagnav bench robustness` compares methods on the same missions, but a change of setting (a
+navigator's parameter, the truth field, the noise) compared across two separate sweeps mixes
+the change with the luck of the draw. Here each world mission of each seed, and its control
+(without its made-up anomalies), is flown in two arms per run seed: with the ``first`` and the
+``second`` overrides (dotted keys, as `geomagnav.sim.scenario.apply_overrides` takes them), the
+same route, anomalies, noise and run seed (seed + i + r·10⁶ for repeat r, as ``--repeats``
+flies them). A mission either arm cannot load (a `ConfigError`) is left out of both, and
+counted. `paired_rows` tabulates each (method, kind) with McNemar's exact test
+(`geomagnav.experiments.stats.paired_success`).
+"""
+
+from __future__ import annotations
+
+import tomllib
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from tempfile import TemporaryDirectory
+from typing import Any
+
+from tqdm.auto import tqdm
+
+from geomagnav.experiments.robustness import REPEAT_SEED_STRIDE, write_missions
+from geomagnav.experiments.stats import paired_success
+
+__all__ = ["PairedResults", "fly_paired", "paired_rows"]
+
+Pairs = dict[tuple[str, str], list[tuple[bool, bool]]]  # (method, kind) → [(first, second)] per run
+
+
+@dataclass(frozen=True, slots=True)
+class PairedResults:
+    """Runs of both arms by world seed; ``flown`` and ``left_out`` count mission files per seed."""
+
+    by_seed: dict[int, Pairs] = field(default_factory=dict)
+    flown: dict[int, int] = field(default_factory=dict)
+    left_out: dict[int, int] = field(default_factory=dict)
+
+    def pooled(self) -> Pairs:
+        """The runs of every seed together."""
+        out: Pairs = {}
+        for pairs in self.by_seed.values():
+            for key, runs in pairs.items():
+                out.setdefault(key, []).extend(runs)
+        return out
+
+
+def _fly(job: tuple[str, str, int, Mapping[str, Any] | None]) -> bool | None:
+    """Whether the run reached its destination; None when the overrides cannot load the mission."""
+    import torch
+
+    from geomagnav.core.errors import ConfigError
+    from geomagnav.experiments.run import run_scenario
+
+    torch.set_num_threads(1)
+    path, method, seed, overrides = job
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return run_scenario(path, method, seed, dict(overrides) if overrides else None, warn_domain=False)[1].reached
+        except ConfigError:
+            return None
+
+
+def fly_paired(seeds: Sequence[int], missions: int, repeats: int, methods: Sequence[str],
+               first: Mapping[str, Any] | None, second: Mapping[str, Any] | None, *,
+               keep: Callable[[dict[str, Any]], bool] = lambda doc: True, workers: int = 1,
+               progress: bool = True) -> PairedResults:
+    """Fly the world missions 0..``missions``-1 of each of ``seeds`` (those whose parsed mission
+    file ``keep`` accepts) with each of ``methods``, ``repeats`` run seeds, in both arms."""
+    results = PairedResults()
+    with TemporaryDirectory() as tmp:
+        jobs, keys = [], []
+        for seed in seeds:
+            files = sorted(p for entries in write_missions(Path(tmp) / str(seed), missions, seed,
+                                                           regions="world").values() for p, _ in entries)
+            files = [p for p in files if keep(tomllib.loads(Path(p).read_text(encoding="utf-8")))]
+            results.flown[seed] = len(files)
+            for path in files:
+                name = Path(path).name
+                index = int(Path(path).stem.split("-")[1])
+                kind = "without anomalies" if name.endswith("-control.toml") else "with anomalies"
+                for method in methods:
+                    for r in range(repeats):
+                        run_seed = seed + index + r * REPEAT_SEED_STRIDE
+                        for arm in (first, second):
+                            jobs.append((path, method, run_seed, arm))
+                        keys.append((seed, name, method, kind))
+        with ProcessPoolExecutor(workers) as pool:
+            reached = list(tqdm(pool.map(_fly, jobs, chunksize=4), total=len(jobs), desc="paired runs",
+                                unit="run", disable=None if progress else True, leave=False))
+    unloadable = {(seed, name) for (seed, name, *_), a, b in zip(keys, reached[::2], reached[1::2])
+                  if a is None or b is None}
+    for (seed, name, method, kind), a, b in zip(keys, reached[::2], reached[1::2]):
+        if (seed, name) not in unloadable:
+            results.by_seed.setdefault(seed, {}).setdefault((method, kind), []).append((a, b))
+    for seed in seeds:
+        results.left_out[seed] = sum(s == seed for s, _ in unloadable)
+        results.flown[seed] -= results.left_out[seed]
+    return results
+
+
+def paired_rows(label: str, pairs: Pairs) -> list[str]:
+    """Markdown rows: label, method, kind, reached in each arm, in one arm only, McNemar's p."""
+    out = []
+    for (method, kind), runs in sorted(pairs.items()):
+        r = paired_success(runs)
+        out.append(f"| {label} | {method} | {kind} | {r.first}/{r.n} ({100 * r.first / r.n:.1f}%) "
+                   f"| {r.second}/{r.n} ({100 * r.second / r.n:.1f}%) | {r.first_only} | {r.second_only} "
+                   f"| {r.p_value:.2f} |")
+    return out
