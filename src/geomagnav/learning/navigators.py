@@ -124,6 +124,10 @@ class LearnedParams(NavigatorParams):
         default=0.25, gt=0, le=1,
         description="η of the relaxed Broyden update (gradient_update = \"broyden\"), a memory of "
                     "about 1/η moves (1: the plain secant update).")
+    gradient_quiet_damping: float | None = Field(
+        default=None, gt=0, le=1,
+        description="η of the update where the innovation is noise-like (within 3 robust scales of "
+                    "the last 40 moves'); unset: always gradient_damping.")
     min_angle_deg: float = Field(default=20.0, gt=0, lt=90,
                                  description="Eq 6 move spread of the θ' estimator, deg, as in "
                                              "gradient-2d.")
@@ -209,7 +213,8 @@ class _Learned(Navigator):
         components = p.gradient_components or destination.components
         if self.estimator is None or self.estimator.components != tuple(components):
             self.estimator = GradientHeadingEstimator(components, p.gradient_window, p.min_angle_deg, p.gradient_update,
-                                                      damping=p.gradient_damping)
+                                                      damping=p.gradient_damping,
+                                                      quiet_damping=p.gradient_quiet_damping)
         self.estimator.reset(destination)
         self.bend = _Bend(destination, self.params) if self.params.approach == "bend" else None
         self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature)

@@ -53,6 +53,10 @@ class BroydenParams(NavigatorParams):
     damping: float = Field(0.25, gt=0.0, le=1.0,
                            description="η of the relaxed Broyden update, a memory of about 1/η "
                                        "moves (1: the plain secant update).")
+    quiet_damping: float | None = Field(
+        None, gt=0.0, le=1.0, description="η of the update where the innovation is noise-like "
+                                          "(within 3 robust scales of the last 40 moves'); unset: "
+                                          "always damping.")
     restart_after: int = Field(5, ge=1, description="Consecutive rises of the measured F after "
                                                     "which J is re-probed and the course restarts.")
 
@@ -105,8 +109,8 @@ class Broyden(Navigator):
         super().__init__(params, rng)
         p = self.params
         self.estimator = GradientHeadingEstimator(
-            p.components, 2, p.min_angle_deg, "broyden", keep_jacobian=p.keep_jacobian, damping=p.damping
-        )
+            p.components, 2, p.min_angle_deg, "broyden", keep_jacobian=p.keep_jacobian, damping=p.damping,
+            quiet_damping=p.quiet_damping)
         self.gate = CourseGate(p.smoothing, p.gate_deg, p.max_hold)
 
     def reset(self, destination: Destination, first_observation: Observation) -> None:

@@ -75,20 +75,30 @@ class JacobianEstimator:
     corrected along that direction alone (the rank-one update) and keeps the rest.
     ``update="broyden"``: the rank-one update J += η·(ΔS - J·Δp)·Δpᵀ / |Δp|² after every move
     (the first estimate still comes from two spanning moves); ``damping`` η < 1 is the relaxed
-    update, a memory of about 1/η moves (η = 1 is Broyden's secant update).
+    update, a memory of about 1/η moves (η = 1 is Broyden's secant update). With
+    ``quiet_damping`` η_q set, the update uses η only when the innovation ν = ΔS - J·Δp of this
+    move and of the last both leave, in some component and on the same side, ``gate`` robust
+    scales (1.4826 × the median |ν| of the last ``scale_window`` moves within the gate), and η_q
+    otherwise:
+    noise-like innovations (and a single outlying reading) are averaged over about 1/η_q moves,
+    while a turn or a change of the field (an anomaly) still moves J at η.
 
     Readings with a NaN component are skipped: the next finite reading is differenced against
     the last finite one, over the longer dead-reckoned displacement.
     """
 
     def __init__(self, components: tuple[str, ...], window: int = 2, min_angle_deg: float = 20.0,
-                 update: str = "secant", damping: float = 1.0):
+                 update: str = "secant", damping: float = 1.0, quiet_damping: float | None = None,
+                 gate: float = 3.0, scale_window: int = 40):
         if update not in UPDATES:
             raise ValueError(f"unknown Jacobian update {update!r}; choose one of {list(UPDATES)}")
         self.components = tuple(components)
         self.window = max(int(window), 2)
         self.update = update
         self.damping = float(damping)
+        self.quiet_damping = None if quiet_damping is None else float(quiet_damping)
+        self.gate = float(gate)
+        self.scale_window = int(scale_window)
         self._span_ratio = math.tan(math.radians(min_angle_deg) / 2.0) ** 2
         self._angular = np.array([c in _ANGULAR for c in self.components])
         self.reset()
@@ -100,6 +110,8 @@ class JacobianEstimator:
         self.moves: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=self.window)
         self.last_s: np.ndarray | None = None
         self.last_p: np.ndarray | None = None
+        self.innovations: deque[np.ndarray] = deque(maxlen=self.scale_window)
+        self._side = np.zeros(len(self.components))
 
     def _diff(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         d = a - b
@@ -141,8 +153,25 @@ class JacobianEstimator:
             dS = np.array([m[1] for m in self.moves])
             self.J = np.linalg.solve(dP.T @ dP, dP.T @ dS).T  # eq 6, least squares over moves
         else:
-            self.J = self.J + self.damping * np.outer(ds - self.J @ dp, dp) / (dp @ dp)  # rank-one
+            nu = ds - self.J @ dp
+            self.J = self.J + self._eta(nu) * np.outer(nu, dp) / (dp @ dp)  # rank-one
         return True
+
+    def _eta(self, nu: np.ndarray) -> float:
+        """η of the rank-one update for the innovation ``nu``."""
+        if self.quiet_damping is None:
+            return self.damping
+        if len(self.innovations) < 10:
+            self.innovations.append(nu)
+            return self.damping
+        scale = 1.4826 * np.median(np.abs(np.array(self.innovations)), axis=0)
+        side = np.sign(nu) * (np.abs(nu) > self.gate * scale)
+        # the same side twice: one outlying reading enters two differences, with either sign
+        loud = bool(np.any((side != 0) & (side == self._side)))
+        self._side = side
+        if not side.any():
+            self.innovations.append(nu)  # the scale is the noise's: an anomaly stays loud
+        return self.damping if loud else self.quiet_damping
 
     def predict(self, north: float, east: float) -> np.ndarray | None:
         """The signature at DR position (north, east) from the last finite reading and J."""
@@ -186,15 +215,15 @@ class GradientHeadingEstimator:
     Parameters
     ----------
     components : elements of S (default D, I as in eq 5).
-    window, min_angle_deg, update, damping : see `JacobianEstimator`.
+    window, min_angle_deg, update, damping, quiet_damping : see `JacobianEstimator`.
     probe_headings : the probe moves, degrees.
     keep_jacobian : keep J from the previous leg (skipping the probes) instead of re-probing.
     """
 
     def __init__(self, components=("D", "I"), window: int = 2, min_angle_deg: float = 20.0,
                  update: str = "secant", probe_headings=PROBE_HEADINGS, keep_jacobian: bool = False,
-                 damping: float = 1.0):
-        self.jac = JacobianEstimator(components, window, min_angle_deg, update, damping)
+                 damping: float = 1.0, quiet_damping: float | None = None):
+        self.jac = JacobianEstimator(components, window, min_angle_deg, update, damping, quiet_damping)
         self.components = self.jac.components
         self.probe_headings = tuple(float(h) for h in probe_headings)
         self.keep_jacobian = keep_jacobian

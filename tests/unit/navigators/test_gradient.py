@@ -73,6 +73,27 @@ def test_relaxed_broyden_update_moves_j_by_eta_of_the_innovation(plane):
     np.testing.assert_allclose(jac.J[:, 0], plane.G[:, 0], rtol=1e-9)
 
 
+def test_quiet_damping_averages_noise_like_innovations_and_follows_a_lasting_change_at_eta(plane):
+    rng = np.random.default_rng(0)
+    jacs = {q: JacobianEstimator(("D", "I"), update="broyden", damping=0.25, quiet_damping=q) for q in (None, 0.05)}
+    errors = {q: [] for q in jacs}
+    for k in range(200):  # the probes north and east, then a straight leg east
+        p = np.array([5000.0 * min(k, 1), 5000.0 * max(k - 1, 0)])
+        s = plane.S0 + plane.G @ p + rng.normal(0.0, 2e-3, 2)
+        for q, jac in jacs.items():
+            jac.add(s, *p)
+            if k > 50:
+                errors[q].append(jac.J[:, 1] - plane.G[:, 1])
+    rms = {q: float(np.sqrt(np.mean(np.square(e)))) for q, e in errors.items()}
+    assert rms[0.05] < 0.4 * rms[None]  # J's east column averages the noise over ~20 moves, not ~4
+    jac = jacs[0.05]
+    jump = np.array([0.5, -0.4])  # far outside the innovations' scale, twice
+    for expected in (0.05, 0.25):  # one outlier is averaged; the second in a row moves J at η
+        before = jac.J.copy()
+        jac.add(jac.last_s + jac.J @ np.array([0.0, 5000.0]) + jump, jac.last_p[0], jac.last_p[1] + 5000.0)
+        np.testing.assert_allclose(jac.J[:, 1] - before[:, 1], expected * jump / 5000.0, rtol=1e-9)
+
+
 def _elements(D, I):  # noqa: E741 -- the paper's symbol
     return FieldElements(Bx=math.nan, By=math.nan, Bz=math.nan, F=math.nan, H=math.nan, I=I, D=D)
 
