@@ -5,10 +5,11 @@ flown twice per run seed (`geomagnav.experiments.paired.fly_paired`): as the mis
 it plus the ``--base`` overrides, and with the ``--set`` overrides instead; both are dotted keys
 with TOML values, ``--set methods.broyden.damping=0.1`` (repeat the option for more keys).
 Each row gives the runs reached in each arm, those reached in one arm only, and McNemar's exact
-p-value; with several seeds, a last block pools them.
+p-value; with several seeds, a last block pools them. ``--by-region`` adds a block per ocean
+region, every seed pooled.
 
 Run:  .venv/bin/python benchmarks/bench_paired.py --set KEY=VALUE [--base KEY=VALUE]
-      [--seeds 0,1000] [--missions 100] [--repeats 5] [--methods broyden] [--workers 2]
+      [--seeds 0,1000] [--missions 100] [--repeats 5] [--methods broyden] [--workers 2] [--by-region]
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import time
 import tomllib
 from typing import Any
 
-from geomagnav.experiments.paired import fly_paired, paired_rows
+from geomagnav.experiments.paired import fly_paired, paired_rows, seed_rows
 
 
 def overrides(items: list[str]) -> dict[str, Any]:
@@ -46,6 +47,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--methods", default="broyden")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--by-region", action="store_true", help="also a block per region, the seeds pooled")
     a = ap.parse_args()
     first, second = overrides(a.base), overrides(a.set)
     if not second:
@@ -58,10 +60,12 @@ def main() -> None:
     print(f"first arm {first or 'as written'}, second {second}")
     print("| seed | method | missions | first | second | first only | second only | McNemar p |\n"
           "|---|---|---|---|---|---|---|---|")
-    for seed in seeds:
-        print("\n".join(paired_rows(str(seed), res.by_seed.get(seed, {}))))
-    if len(seeds) > 1:
-        print("\n".join(paired_rows("all", res.pooled())))
+    print("\n".join(seed_rows(res)))
+    if a.by_region:
+        print("| region (seeds pooled) | method | missions | first | second | first only | second only | McNemar p |\n"
+              "|---|---|---|---|---|---|---|---|")
+        for region, pairs in res.by_region.items():
+            print("\n".join(paired_rows(region, pairs)))
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ import argparse
 import os
 import time
 
-from geomagnav.experiments.paired import fly_paired, paired_rows
+from geomagnav.experiments.paired import fly_paired, seed_rows
 from geomagnav.experiments.robustness import TRAINING_FIELD
 
 SWAP = {"field.model": TRAINING_FIELD[0], "mission.epoch": TRAINING_FIELD[1]}
@@ -43,10 +43,7 @@ def main() -> None:
           f"{time.perf_counter() - t0:.0f} s")
     print("| seed | method | missions | own field | training field | own field only | training field only "
           "| McNemar p |\n|---|---|---|---|---|---|---|---|")
-    for seed in seeds:
-        print("\n".join(paired_rows(str(seed), res.by_seed.get(seed, {}))))
-    if len(seeds) > 1:
-        print("\n".join(paired_rows("all", res.pooled())))
+    print("\n".join(seed_rows(res)))
 
 
 if __name__ == "__main__":

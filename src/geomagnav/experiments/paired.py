@@ -24,19 +24,21 @@ from typing import Any
 
 from tqdm.auto import tqdm
 
-from geomagnav.experiments.robustness import REPEAT_SEED_STRIDE, write_missions
+from geomagnav.experiments.robustness import REPEAT_SEED_STRIDE, mission_region, write_missions
 from geomagnav.experiments.stats import paired_success
 
-__all__ = ["PairedResults", "fly_paired", "paired_rows"]
+__all__ = ["PairedResults", "fly_paired", "paired_rows", "seed_rows"]
 
 Pairs = dict[tuple[str, str], list[tuple[bool, bool]]]  # (method, kind) → [(first, second)] per run
 
 
 @dataclass(frozen=True, slots=True)
 class PairedResults:
-    """Runs of both arms by world seed; ``flown`` and ``left_out`` count mission files per seed."""
+    """Runs of both arms by world seed and, pooled over the seeds, by region (`mission_region`);
+    ``flown`` and ``left_out`` count mission files per seed."""
 
     by_seed: dict[int, Pairs] = field(default_factory=dict)
+    by_region: dict[str, Pairs] = field(default_factory=dict)
     flown: dict[int, int] = field(default_factory=dict)
     left_out: dict[int, int] = field(default_factory=dict)
 
@@ -89,15 +91,16 @@ def fly_paired(seeds: Sequence[int], missions: int, repeats: int, methods: Seque
                         run_seed = seed + index + r * REPEAT_SEED_STRIDE
                         for arm in (first, second):
                             jobs.append((path, method, run_seed, arm))
-                        keys.append((seed, name, method, kind))
+                        keys.append((seed, name, method, kind, mission_region(index, "world")))
         with ProcessPoolExecutor(workers) as pool:
             reached = list(tqdm(pool.map(_fly, jobs, chunksize=4), total=len(jobs), desc="paired runs",
                                 unit="run", disable=None if progress else True, leave=False))
     unloadable = {(seed, name) for (seed, name, *_), a, b in zip(keys, reached[::2], reached[1::2])
                   if a is None or b is None}
-    for (seed, name, method, kind), a, b in zip(keys, reached[::2], reached[1::2]):
+    for (seed, name, method, kind, region), a, b in zip(keys, reached[::2], reached[1::2]):
         if (seed, name) not in unloadable:
             results.by_seed.setdefault(seed, {}).setdefault((method, kind), []).append((a, b))
+            results.by_region.setdefault(region, {}).setdefault((method, kind), []).append((a, b))
     for seed in seeds:
         results.left_out[seed] = sum(s == seed for s, _ in unloadable)
         results.flown[seed] -= results.left_out[seed]
@@ -113,3 +116,9 @@ def paired_rows(label: str, pairs: Pairs) -> list[str]:
                    f"| {r.second}/{r.n} ({100 * r.second / r.n:.1f}%) | {r.first_only} | {r.second_only} "
                    f"| {r.p_value:.2f} |")
     return out
+
+
+def seed_rows(results: PairedResults) -> list[str]:
+    """`paired_rows` of each seed in turn, then, with several seeds, of every seed pooled ("all")."""
+    out = [row for seed, pairs in results.by_seed.items() for row in paired_rows(str(seed), pairs)]
+    return out + (paired_rows("all", results.pooled()) if len(results.by_seed) > 1 else [])

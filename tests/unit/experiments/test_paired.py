@@ -1,6 +1,6 @@
 """geomagnav.experiments.paired: both arms on the same runs, unloadable missions left out of both."""
 
-from geomagnav.experiments.paired import PairedResults, fly_paired, paired_rows
+from geomagnav.experiments.paired import PairedResults, fly_paired, paired_rows, seed_rows
 
 
 def test_rows_count_the_discordant_runs():
@@ -14,10 +14,21 @@ def test_pooled_joins_the_seeds_runs():
     assert res.pooled() == {("m", "k"): [(True, False), (False, False)], ("m", "j"): [(True, True)]}
 
 
+def test_seed_rows_give_each_seed_then_the_pool_only_with_several_seeds():
+    one = PairedResults({7: {("m", "k"): [(True, False)]}})
+    assert [r.split(" | ")[0] for r in seed_rows(one)] == ["| 7"]
+    two = PairedResults({7: {("m", "k"): [(True, False)]}, 9: {("m", "k"): [(True, True)]}})
+    assert [r.split(" | ")[0] for r in seed_rows(two)] == ["| 7", "| 9", "| all"]
+    assert seed_rows(two)[-1] == paired_rows("all", two.pooled())[0]
+
+
 def test_equal_arms_agree_run_by_run_and_an_arm_that_cannot_load_leaves_the_mission_out():
     same = fly_paired([0], 2, 1, ["broyden"], None, {"methods.broyden.damping": 0.25}, progress=False)
     assert same.flown == {0: 4} and same.left_out == {0: 0}  # two missions and their controls
     runs = [pair for pairs in same.by_seed[0].values() for pair in pairs]
     assert len(runs) == 4 and all(a == b for a, b in runs)  # the shipped damping: the same flights
+    by_region = {region: sum(len(r) for r in pairs.values()) for region, pairs in same.by_region.items()}
+    assert by_region == {"paper": 2, "north-atlantic": 2}  # mission i flies region i mod 7
+    assert sorted(p for pairs in same.by_region.values() for r in pairs.values() for p in r) == sorted(runs)
     bad = fly_paired([0], 2, 1, ["broyden"], None, {"methods.broyden.damping": 2.0}, progress=False)
     assert bad.by_seed == {} and bad.left_out == {0: 4} and bad.flown == {0: 0}
