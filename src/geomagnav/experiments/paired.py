@@ -16,7 +16,6 @@ from __future__ import annotations
 import tomllib
 import warnings
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from tempfile import TemporaryDirectory
@@ -24,6 +23,7 @@ from typing import Any
 
 from tqdm.auto import tqdm
 
+from geomagnav.core.workers import process_pool
 from geomagnav.experiments.robustness import REPEAT_SEED_STRIDE, mission_region, write_missions
 from geomagnav.experiments.stats import paired_success
 
@@ -53,12 +53,9 @@ class PairedResults:
 
 def _fly(job: tuple[str, str, int, Mapping[str, Any] | None]) -> bool | None:
     """Whether the run reached its destination; None when the overrides cannot load the mission."""
-    import torch
-
     from geomagnav.core.errors import ConfigError
     from geomagnav.experiments.run import run_scenario
 
-    torch.set_num_threads(1)
     path, method, seed, overrides = job
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -92,8 +89,8 @@ def fly_paired(seeds: Sequence[int], missions: int, repeats: int, methods: Seque
                         for arm in (first, second):
                             jobs.append((path, method, run_seed, arm))
                         keys.append((seed, name, method, kind, mission_region(index, "world")))
-        with ProcessPoolExecutor(workers) as pool:
-            reached = list(tqdm(pool.map(_fly, jobs, chunksize=4), total=len(jobs), desc="paired runs",
+        with process_pool(workers) as pool:  # one compute thread per worker (`init_worker`)
+            reached = list(tqdm(pool.imap(_fly, jobs, chunksize=4), total=len(jobs), desc="paired runs",
                                 unit="run", disable=None if progress else True, leave=False))
     unloadable = {(seed, name) for (seed, name, *_), a, b in zip(keys, reached[::2], reached[1::2])
                   if a is None or b is None}
