@@ -40,7 +40,7 @@ def simulate(damping: float, weak: float, strong: float, sigma: float, move_km: 
             est.add(J_true @ p + rng.normal(0.0, sigma, 3), *p)
             p = p + 1000.0 * move_km * np.array([np.cos(np.radians(h)), np.sin(np.radians(h))])
         est.add(J_true @ p + rng.normal(0.0, sigma, 3), *p)
-        error = J_true @ (p - (p + np.array([0.0, 1000.0 * ahead_km])))
+        error = -J_true @ np.array([0.0, 1000.0 * ahead_km])  # S(p) - S(destination)
         _, de = newton_direction(est.J, error, np.ones(3))
         ratios[t] = de / (1000.0 * ahead_km)
         along[t] = 1000.0 * float(np.linalg.norm(est.J[:, 1]))

@@ -126,8 +126,8 @@ class LearnedParams(NavigatorParams):
                     "about 1/η moves (1: the plain secant update).")
     gradient_quiet_damping: float | None = Field(
         default=None, gt=0, le=1,
-        description="η of the update where the innovation is noise-like (within 3 robust scales of "
-                    "the last 40 moves'); unset: always gradient_damping.")
+        description="η of the update where the innovation is noise-like (not beyond 3 robust scales "
+                    "on one side two moves in a row); unset: always gradient_damping.")
     min_angle_deg: float = Field(default=20.0, gt=0, lt=90,
                                  description="Eq 6 move spread of the θ' estimator, deg, as in "
                                              "gradient-2d.")

@@ -55,8 +55,8 @@ class BroydenParams(NavigatorParams):
                                        "moves (1: the plain secant update).")
     quiet_damping: float | None = Field(
         None, gt=0.0, le=1.0, description="η of the update where the innovation is noise-like "
-                                          "(within 3 robust scales of the last 40 moves'); unset: "
-                                          "always damping.")
+                                          "(not beyond 3 robust scales on one side two moves in a "
+                                          "row); unset: always damping.")
     restart_after: int = Field(5, ge=1, description="Consecutive rises of the measured F after "
                                                     "which J is re-probed and the course restarts.")
 

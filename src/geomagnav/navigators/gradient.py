@@ -78,8 +78,8 @@ class JacobianEstimator:
     update, a memory of about 1/η moves (η = 1 is Broyden's secant update). With
     ``quiet_damping`` η_q set, the update uses η only when the innovation ν = ΔS - J·Δp of this
     move and of the last both leave, in some component and on the same side, ``gate`` robust
-    scales (1.4826 × the median |ν| of the last ``scale_window`` moves within the gate), and η_q
-    otherwise:
+    scales (1.4826 × the median |ν| of the last ``scale_window`` moves within the gate; the
+    first 10 moves update at η and all enter the scale), and η_q otherwise:
     noise-like innovations (and a single outlying reading) are averaged over about 1/η_q moves,
     while a turn or a change of the field (an anomaly) still moves J at η.
 
