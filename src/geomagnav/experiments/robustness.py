@@ -51,7 +51,9 @@ south-atlantic, indian, north-pacific-west, north-pacific-east, south-pacific), 
   together, is U(120, 600) nT (or more, where the others alone exceed that);
 - sensor noise as above.
 
-Reported per region and method and per truth-field group ("training field" or "other
+Reported per region and method, over all regions, over the missions that carry made-up
+anomalies (``"with anomalies"``: the one in five drawn without any, and those whose draws all came
+up empty, are left out of that row), and per truth-field group ("training field" or "other
 model/epoch") and method, with the controls; `WORLD_METHODS` by default, oracle included.
 Either set also counts, per method, why the missions that did not arrive failed (`why_table`,
 from each run's ``why``).
@@ -93,6 +95,7 @@ DEFAULT_METHODS = ("attention-dr", "gradient-2d", "evolutionary", "broyden", "si
 WORLD_METHODS = (*DEFAULT_METHODS, "oracle")
 REGION_SETS = ("paper", "world")
 REPORT_WORLD_MISSIONS = 14  # two per region in `geomagnav reproduce`'s report
+WITH_ANOMALIES = "with anomalies"  # the by-region table's row over the missions that carry made-up ones
 
 Box = tuple[float, float, float, float]  # lat_min, lat_max, lon_min, lon_max (deg, lon in -180..180)
 # Open-ocean boxes per region: no land and no island inside (see the module docstring).
@@ -284,6 +287,11 @@ def _crust_of(doc: dict[str, Any]) -> list[dict[str, Any]]:
     return [a for a in doc["anomaly"] if a["type"] == "crust"]
 
 
+def has_made_up_anomalies(doc: dict[str, Any]) -> bool:
+    """Whether a mission carries an anomaly its control removes (any but the real crust)."""
+    return len(doc["anomaly"]) > len(_crust_of(doc))
+
+
 def mission_region(index: int, regions: str) -> str:
     """The region of mission ``index``: "paper", or for ``world`` the round-robin of
     `WORLD_REGIONS`."""
@@ -394,19 +402,23 @@ def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[fl
     crust = any(_crust_of(d) for d in docs)
     header = ("Method", _count_header(repeats), "Reached [95% CI]", "Median distance / straight line",
               "Median miss (km)", "Arrived [95% CI]", *((_control_header(crust),) if control else ()))
-    clean = sum(len(d["anomaly"]) == len(_crust_of(d)) for d in docs)
+    clean = sum(not has_made_up_anomalies(d) for d in docs)
     same = " (their control is the same mission)" if control else ""
-    notes = (f"{len(docs)} missions, {clean} of them without anomalies{same}; distance ratio over "
+    notes = (f"{len(docs)} missions, {clean} of them without anomalies{same}; \"{WITH_ANOMALIES}\": "
+             f"the other {len(docs) - clean}, all regions; distance ratio over "
              "reached missions, miss (truth distance from the arrival to the destination, UTM) over "
              "every mission.", ARRIVED_NOTE,
              "Truth field: the training field is WMM2020 at 2021.0 (what the learned navigators were "
              "trained and calibrated on); other: IGRF-14, WMM2025 or WMM2020 at another epoch.",
              *((CRUST_NOTE,) if crust else ()), *_repeat_note(len(docs), repeats))
 
+    made_up = _tile([has_made_up_anomalies(d) for d in docs], runs)
+
     def rows(labels: Sequence[str], order: Sequence[str]) -> tuple[tuple[str, ...], ...]:
         out = []
         for label in order:
-            pick = [i for i, x in enumerate(labels) if x == label or label == "all"]
+            pick = [i for i, x in enumerate(labels)
+                    if x == label or label == "all" or (label == WITH_ANOMALIES and made_up[i])]
             if not pick:
                 continue
             for m, recs in results.items():
@@ -419,7 +431,8 @@ def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[fl
         return tuple(out)
 
     by_region = Table(name, "World robustness: per ocean region (random missions, anomalies, noise)"
-                      + _crust_title(crust), ("Region", *header), rows(regions, [*WORLD_REGIONS, "all"]),
+                      + _crust_title(crust), ("Region", *header),
+                      rows(regions, [*WORLD_REGIONS, "all", WITH_ANOMALIES]),
                       notes)
     by_field = Table(f"{name}-fields", "World robustness: per truth field (main-field model and epoch)"
                      + _crust_title(crust), ("Truth field", *header),

@@ -26,9 +26,11 @@ from geomagnav.experiments.robustness import (
     LEG_KM,
     OTHER_FIELDS,
     REPEAT_SEED_STRIDE,
+    WITH_ANOMALIES,
     WORLD_REGIONS,
     ZONE_HALF_WIDTH_DEG,
     crust_anomaly,
+    has_made_up_anomalies,
     mission_docs,
     mission_region,
     random_mission,
@@ -156,10 +158,10 @@ def test_tiny_world_benchmark_writes_region_and_truth_field_tables(tmp_path):
     by_region, by_field, why = tables
     assert why.name == "robustness-world-why" and [r[1] for r in why.rows] == ["2-D approach", "Oracle (truth)"] * 2
     assert fig.name == "robustness-world.png" and fig.read_bytes().startswith(PNG)
-    assert [r[0] for r in by_region.rows] == [r for r in [*WORLD_REGIONS, "all"] for _ in range(2)]
-    assert all(r[2] == "1" for r in by_region.rows[:-2]) and by_region.rows[-1][2] == "7"
+    assert [r[0] for r in by_region.rows] == [r for r in [*WORLD_REGIONS, "all", WITH_ANOMALIES] for _ in range(2)]
+    assert all(r[2] == "1" for r in by_region.rows[:-4]) and by_region.rows[-3][2] == "7"
     assert {r[0] for r in by_field.rows} <= {"training field", "other model/epoch"}
-    oracle = by_region.rows[-1]
+    oracle = by_region.rows[-3]
     assert oracle[1] == "Oracle (truth)" and oracle[3].startswith("100.0%") and "%" in oracle[6]
     for t in tables:
         assert (tmp_path / f"{t.name}.md").read_text() == t.markdown()
@@ -174,8 +176,8 @@ def test_repeats_fly_each_mission_with_its_own_noise_seeds_and_count_runs(tmp_pa
     tables, fig = run_robustness(tmp_path, missions=7, methods=("oracle",), backend="serial",
                                  progress=False, regions="world", control=False, repeats=2)
     by_region, by_field, why = tables
-    assert by_region.header[2] == "Runs" and all(r[2] == "2" for r in by_region.rows[:-1])
-    assert by_region.rows[-1][2] == "14" and why.rows[0][2].endswith("/14")
+    assert by_region.header[2] == "Runs" and all(r[2] == "2" for r in by_region.rows[:-2])
+    assert by_region.rows[-2][2] == "14" and why.rows[0][2].endswith("/14")
     assert any("flown 2 times" in n for n in by_region.notes)
     runs = [json.loads(f.read_text())["result"] for f in (tmp_path / "runs").glob("*.json")]
     seeds = sorted((r["scenario"].rsplit("/", 1)[-1], r["seed"]) for r in runs)
@@ -278,3 +280,16 @@ def test_robustness_benchmark(tmp_path):
     bad = subprocess.run([str(Path(sys.executable).parent / "geomagnav"), "bench", "nope"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown benchmark 'nope'" in bad.stderr
+
+
+def test_the_with_anomalies_row_counts_only_the_missions_that_carry_made_up_ones(docs):
+    crusted = mission_docs(7, 0, "world", crust=True)
+    made_up = [has_made_up_anomalies(d) for d in crusted]
+    assert made_up == [bool(d["anomaly"]) for d in docs[:7]] and any(made_up) and not all(made_up)
+    recs = [{"reached": m, "distance_km": 300.0 if m else 200.0, "miss_km": 1.0} for m in made_up]
+    by_region, _ = world_tables({"oracle": recs}, [200.0] * 7, crusted, None, "w")
+    row = by_region.rows[-1]
+    assert row[0] == WITH_ANOMALIES and row[2] == str(sum(made_up))
+    assert row[3].startswith("100.0%") and row[4] == "1.500"
+    assert by_region.rows[-2][0] == "all" and by_region.rows[-2][2] == "7"
+    assert f"the other {sum(made_up)}" in by_region.notes[0]
