@@ -81,7 +81,8 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
     step = {**printed, "prediction": "step"}
     one_sided = {**step, "one_sided": True}
     broyden = {**one_sided, **BROYDEN, "model": dirs["broyden"]}
-    learned = {k: v for k, v in broyden.items() if k != "model"} | {"trust_gate": False, "warmup_steps": 0}
+    off = {"restore_across": "off"}
+    learned = {k: v for k, v in broyden.items() if k != "model"} | {"trust_gate": False, "warmup_steps": 0} | off
     return [
         ("as printed (eq 18-22 inputs, heading target, (D, I) secant θ', window prediction, eq 34 two-sided)",
          "attention-dr-paper", printed),
@@ -93,10 +94,12 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
         ("+ no heading inputs Y_n", "attention-dr", {**learned, "model": dirs["no-headings"]}),
         ("+ survey legs anywhere within 60° of the equator", "attention-dr", {**learned, "model": dirs["world"]}),
         ("+ half the survey legs across a random anomaly", "attention-dr", {**learned, "model": dirs["anomaly"]}),
-        ("+ the trust gate (η = 0 where Δ is not trusted)", "attention-dr", {"model": dirs["anomaly"], "warmup_steps": 0}),
+        ("+ the trust gate (η = 0 where Δ is not trusted)", "attention-dr",
+         {"model": dirs["anomaly"], "warmup_steps": 0, **off}),
         ("+ the probes 30° either side of the magnetic meridian, in the survey and in flight", "attention-dr",
-         {"warmup_steps": 0}),
-        ("+ θ' steers while the window holds fewer than 5 records = attention-dr", "attention-dr", {}),
+         {"warmup_steps": 0, **off}),
+        ("+ θ' steers while the window holds fewer than 5 records", "attention-dr", off),
+        ("+ a stale anomaly gradient across the track taken back (in flight) = attention-dr", "attention-dr", {}),
     ]
 
 

@@ -39,7 +39,8 @@ from geomagnav.sim.routes import leg_lengths_km, min_horizontal_nt
 
 __all__ = ["FeatureBuilder", "LegRecords", "Windows", "SurveyNavigator", "window_starts", "make_windows",
            "split_missions", "data_hash", "records_from_trajectory", "observations_from_trajectory", "sample_legs", "leg_projection",
-           "anchor_frame", "to_anchor_frame", "DestinationTrack"]
+           "anchor_frame", "to_anchor_frame", "DestinationTrack", "AcrossRestorer",
+           "gradient_nt_km"]
 
 DELTA_CAP_KM = 1000.0  # |Δ| beyond this is clipped (eq 7 under an ill-conditioned or corrupted J)
 # The main field's horizontal gradient |∂(Bx, By, Bz)/∂(north, east)| (Frobenius) is at most 16.3 nT/km
@@ -106,6 +107,66 @@ class DestinationTrack:
         return self.estimate
 
 
+def _vector_rows(estimator: GradientHeadingEstimator) -> list[int]:
+    return [i for i, c in enumerate(estimator.components) if c in _VECTOR]
+
+
+def gradient_nt_km(estimator: GradientHeadingEstimator) -> float:
+    """A gradient estimator's horizontal gradient norm of (Bx, By, Bz), nT/km (NaN: none of
+    them in its J, or no J yet)."""
+    J, rows = estimator.jacobian, _vector_rows(estimator)
+    return math.nan if J is None or not rows else 1000.0 * float(np.sqrt(np.sum(J[rows] ** 2)))
+
+
+class AcrossRestorer:
+    """Takes the part of an estimator's J across its last move from the last regular J, where J
+    is irregular only across it.
+
+    The relaxed Broyden update corrects J only along each move, so on a straight track J's
+    cross-track part stays what the last turn measured: inside an anomaly, an anomaly's gradient,
+    which no later move corrects, and which keeps the whole J above the main field's bound
+    (`REGULAR_GRADIENT_NT_KM`) long after the anomaly is behind. Called after each update, it
+    keeps J_r, the J of the last regular step; where J is irregular but its gradient along the
+    last move u, which the update keeps fresh, is regular,
+
+        J ← J·uuᵀ + J_r·(I − uuᵀ)
+
+    and eq 7's Δ and θ' are solved again. A main field's J is never irregular, so outside
+    anomalies this changes nothing.
+    """
+
+    def __init__(self, patience: int = 5):
+        self.patience = int(patience)
+        self.j_regular: np.ndarray | None = None
+        self.stale = 0  # consecutive steps irregular across the move only
+
+    def __call__(self, estimator: GradientHeadingEstimator) -> float:
+        """Inspect (and maybe change) ``estimator``'s J after its update; returns its gradient
+        norm (`gradient_nt_km`) after the change."""
+        g = gradient_nt_km(estimator)
+        jac = estimator.jac
+        if not g > REGULAR_GRADIENT_NT_KM:
+            if jac.J is not None:
+                self.j_regular = jac.J.copy()
+            self.stale = 0
+            return g
+        if self.j_regular is None or not jac.moves or estimator.delta is None:
+            return g
+        dp = jac.moves[-1][0]
+        uu = np.outer(dp, dp) / float(dp @ dp)
+        if 1000.0 * float(np.linalg.norm(jac.J[_vector_rows(estimator)] @ dp)) / math.sqrt(dp @ dp) \
+                > REGULAR_GRADIENT_NT_KM:
+            self.stale = 0  # the field along the move is irregular too: an anomaly here
+            return g
+        self.stale += 1
+        if self.stale < self.patience:
+            return g
+        self.stale = 0
+        jac.J = jac.J @ uu + self.j_regular @ (np.eye(2) - uu)
+        estimator.solve()
+        return gradient_nt_km(estimator)
+
+
 class FeatureBuilder:
     """Map-free features of one leg's readings, in the order of ``groups`` (2 values each).
 
@@ -123,9 +184,12 @@ class FeatureBuilder:
     `REGULAR_GRADIENT_NT_KM` (a regular field), else 0.
     A NaN reading (dropout) repeats the last finite signature (the leg's first reading must be
     finite; otherwise the destination's signature is used until a reading arrives).
+    ``restore_across``: the estimator's J goes through an `AcrossRestorer` after every update
+    (off in the survey, so the training data do not depend on it).
     """
 
-    def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I")):
+    def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I"),
+                 restore_across: bool = False):
         unknown = [g for g in groups if g not in FEATURE_GROUPS]
         if unknown:
             raise ValueError(f"unknown feature groups {unknown}")
@@ -145,6 +209,7 @@ class FeatureBuilder:
             self.estimator = GradientHeadingEstimator(destination.components, 2, 20.0, "broyden", damping=0.25)
             self.estimator.reset(destination)
             self.track = DestinationTrack()
+        self.restorer = AcrossRestorer() if restore_across else None
         self.regular = True  # the last gradient was a main field's (`REGULAR_GRADIENT_NT_KM`)
         self.trusted = True  # ... and its Δ agreed with the destination track
 
@@ -154,17 +219,14 @@ class FeatureBuilder:
 
     def gradient_nt_km(self) -> float:
         """The estimator's horizontal gradient norm of (Bx, By, Bz), nT/km (NaN: none of them in J)."""
-        J, comps = self.estimator.jacobian, self.estimator.components
-        rows = [i for i, c in enumerate(comps) if c in _VECTOR]
-        return math.nan if J is None or not rows else 1000.0 * float(np.sqrt(np.sum(J[rows] ** 2)))
+        return gradient_nt_km(self.estimator)
 
     def _displacements(self, obs: Observation) -> dict[str, tuple[float, float]]:
         self.estimator.update(obs)
-        delta = self.estimator.delta
-        if delta is None:
+        if self.estimator.delta is None:
             return {"delta": (0.0, 0.0), "anchor": (0.0, 0.0), "grad": (0.0, 1.0)}
-        delta = _capped_km(delta)
-        g = self.gradient_nt_km()
+        g = gradient_nt_km(self.estimator) if self.restorer is None else self.restorer(self.estimator)
+        delta = _capped_km(self.estimator.delta)
         self.regular = not g > REGULAR_GRADIENT_NT_KM
         p = (obs.dr_north_m / 1000.0, obs.dr_east_m / 1000.0)
         est = self.track.update(p, delta, self.regular)

@@ -27,7 +27,7 @@ from pydantic import Field
 
 from geomagnav.core.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
-from geomagnav.learning.data import FeatureBuilder, anchor_frame
+from geomagnav.learning.data import AcrossRestorer, FeatureBuilder, anchor_frame
 from geomagnav.navigators.base import Navigator, NavigatorParams
 from geomagnav.navigators.gradient import GradientHeadingEstimator, probe_headings, probes_about
 from geomagnav.core.angles import bearing_deg, circular_mean_deg
@@ -128,6 +128,11 @@ class LearnedParams(NavigatorParams):
         default=None, gt=0, le=1,
         description="η of the update where the innovation is noise-like (not beyond 3 robust scales "
                     "on one side two moves in a row); unset: always gradient_damping.")
+    restore_across: Literal["off", "features", "both"] = Field(
+        "both", description="Where J is irregular only across the last move (an anomaly's gradient "
+                           "left there by the last turn), take that part from the last regular J "
+                           "(`geomagnav.learning.data.AcrossRestorer`): \"features\" in the network "
+                           "inputs' estimator, \"both\" also in θ'; the survey never does it.")
     min_angle_deg: float = Field(default=20.0, gt=0, lt=90,
                                  description="Eq 6 move spread of the θ' estimator, deg, as in "
                                              "gradient-2d.")
@@ -217,7 +222,9 @@ class _Learned(Navigator):
                                                       quiet_damping=p.gradient_quiet_damping)
         self.estimator.reset(destination)
         self.bend = _Bend(destination, self.params) if self.params.approach == "bend" else None
-        self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature)
+        self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature,
+                                       restore_across=p.restore_across != "off")
+        self.restorer = AcrossRestorer() if p.restore_across == "both" else None
         self.x0 = self.features(first_observation)
         self.xs: deque = deque(maxlen=self.T)
         self.ys: deque = deque(maxlen=self.T)
@@ -255,6 +262,9 @@ class _Learned(Navigator):
 
     def step(self, observation: Observation) -> Command:
         theta_c = self.estimator.update(observation)  # θ', eq 5-7 (probes first)
+        if self.restorer is not None and not self.estimator.probing:
+            self.restorer(self.estimator)
+            theta_c = self.estimator.theta
         x = self.features(observation)
         if observation.k >= 1:
             self.xs.append(x)
@@ -356,7 +366,8 @@ class AttentionDR(_Learned):
 class PaperParams(LearnedParams):
     """``[methods.attention-dr-paper]``: `LearnedParams` with the printed method's defaults:
     Algorithm 1's probes θ1 = 0, θ2 = 90, θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction
-    every T steps (eq 19's windows), eq 34 from the first prediction, the model ``model-paper``
+    every T steps (eq 19's windows), eq 34 from the first prediction, J as measured (no
+    `AcrossRestorer`), the model ``model-paper``
     (eq 18-22 inputs, heading target; eq 34 two-sided from its sidecar)."""
 
     prediction: Literal["step", "window"] = Field(
@@ -371,6 +382,8 @@ class PaperParams(LearnedParams):
         "north-east", description=LearnedParams.model_fields["probes"].description)
     warmup_steps: int = Field(
         default=0, ge=0, description=LearnedParams.model_fields["warmup_steps"].description)
+    restore_across: Literal["off", "features", "both"] = Field(
+        "off", description=LearnedParams.model_fields["restore_across"].description)
 
 
 class AttentionDRPaper(_Learned):

@@ -270,15 +270,21 @@ class GradientHeadingEstimator:
         probe = self.learn(obs)
         if probe is not None:
             return probe
-        s, J = self._s, self.jac.J
-        current = s if np.all(np.isfinite(s)) else self.jac.predict(obs.dr_north_m, obs.dr_east_m)
-        error = self.jac._diff(current, self.target)
-        dn, de = newton_direction(J, error, self.weights)  # eq 7
+        s = self._s
+        self._current = s if np.all(np.isfinite(s)) else self.jac.predict(obs.dr_north_m, obs.dr_east_m)
+        self._last_heading = obs.last_heading_deg
+        return self.solve()
+
+    def solve(self) -> float:
+        """Eq 7 with the current J for the last reading: sets ``delta`` and returns θ' (deg);
+        call it again after changing J."""
+        error = self.jac._diff(self._current, self.target)
+        dn, de = newton_direction(self.jac.J, error, self.weights)  # eq 7
         self.delta = (dn, de)
         if dn != 0.0 or de != 0.0:
             self.theta = bearing_deg(dn, de)
         elif not math.isfinite(self.theta):
-            self.theta = obs.last_heading_deg if math.isfinite(obs.last_heading_deg) else 0.0
+            self.theta = self._last_heading if math.isfinite(self._last_heading) else 0.0
         return self.theta
 
 
