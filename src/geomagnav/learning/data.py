@@ -32,23 +32,17 @@ import numpy as np
 
 from geomagnav.learning.config import FEATURE_GROUPS, TrainingConfig
 from geomagnav.navigators.base import Navigator
-from geomagnav.navigators.gradient import PROBE_HEADINGS, GradientHeadingEstimator, probe_headings
+from geomagnav.navigators.gradient import (PROBE_HEADINGS, REGULAR_GRADIENT_NT_KM, AcrossRestorer,
+                                           GradientHeadingEstimator, gradient_nt_km, probe_headings)
 from geomagnav.core.angles import bearing_deg, wrap360
 from geomagnav.sim.observation import Command, Destination, Observation
 from geomagnav.sim.routes import leg_lengths_km, min_horizontal_nt
 
 __all__ = ["FeatureBuilder", "LegRecords", "Windows", "SurveyNavigator", "window_starts", "make_windows",
            "split_missions", "data_hash", "records_from_trajectory", "observations_from_trajectory", "sample_legs", "leg_projection",
-           "anchor_frame", "to_anchor_frame", "DestinationTrack", "AcrossRestorer",
-           "gradient_nt_km"]
+           "anchor_frame", "to_anchor_frame", "DestinationTrack"]
 
 DELTA_CAP_KM = 1000.0  # |Δ| beyond this is clipped (eq 7 under an ill-conditioned or corrupted J)
-# The main field's horizontal gradient |∂(Bx, By, Bz)/∂(north, east)| (Frobenius) is at most 16.3 nT/km
-# over |lat| <= 60° outside the caution zones (WMM2020, 2021.0, sea level, 1° grid; docs/paper.md,
-# "Attention-DR as printed, and geomagnav's region-free attention-dr"): a measured gradient above
-# this bound is no main field, so Δ there is not trusted (an anomaly).
-REGULAR_GRADIENT_NT_KM = 20.0
-_VECTOR = ("Bx", "By", "Bz")
 
 
 def _capped_km(v) -> tuple[float, float]:
@@ -105,66 +99,6 @@ class DestinationTrack:
             if float(np.max(np.hypot(*(pts - mean).T))) <= tol_new:
                 self.estimate, self.held, self.accepted = mean, 0, True
         return self.estimate
-
-
-def _vector_rows(estimator: GradientHeadingEstimator) -> list[int]:
-    return [i for i, c in enumerate(estimator.components) if c in _VECTOR]
-
-
-def gradient_nt_km(estimator: GradientHeadingEstimator) -> float:
-    """A gradient estimator's horizontal gradient norm of (Bx, By, Bz), nT/km (NaN: none of
-    them in its J, or no J yet)."""
-    J, rows = estimator.jacobian, _vector_rows(estimator)
-    return math.nan if J is None or not rows else 1000.0 * float(np.sqrt(np.sum(J[rows] ** 2)))
-
-
-class AcrossRestorer:
-    """Takes the part of an estimator's J across its last move from the last regular J, where J
-    is irregular only across it.
-
-    The relaxed Broyden update corrects J only along each move, so on a straight track J's
-    cross-track part stays what the last turn measured: inside an anomaly, an anomaly's gradient,
-    which no later move corrects, and which keeps the whole J above the main field's bound
-    (`REGULAR_GRADIENT_NT_KM`) long after the anomaly is behind. Called after each update, it
-    keeps J_r, the J of the last regular step; where J is irregular but its gradient along the
-    last move u, which the update keeps fresh, is regular,
-
-        J ← J·uuᵀ + J_r·(I − uuᵀ)
-
-    and eq 7's Δ and θ' are solved again. A main field's J is never irregular, so outside
-    anomalies this changes nothing.
-    """
-
-    def __init__(self, patience: int = 5):
-        self.patience = int(patience)
-        self.j_regular: np.ndarray | None = None
-        self.stale = 0  # consecutive steps irregular across the move only
-
-    def __call__(self, estimator: GradientHeadingEstimator) -> float:
-        """Inspect (and maybe change) ``estimator``'s J after its update; returns its gradient
-        norm (`gradient_nt_km`) after the change."""
-        g = gradient_nt_km(estimator)
-        jac = estimator.jac
-        if not g > REGULAR_GRADIENT_NT_KM:
-            if jac.J is not None:
-                self.j_regular = jac.J.copy()
-            self.stale = 0
-            return g
-        if self.j_regular is None or not jac.moves or estimator.delta is None:
-            return g
-        dp = jac.moves[-1][0]
-        uu = np.outer(dp, dp) / float(dp @ dp)
-        if 1000.0 * float(np.linalg.norm(jac.J[_vector_rows(estimator)] @ dp)) / math.sqrt(dp @ dp) \
-                > REGULAR_GRADIENT_NT_KM:
-            self.stale = 0  # the field along the move is irregular too: an anomaly here
-            return g
-        self.stale += 1
-        if self.stale < self.patience:
-            return g
-        self.stale = 0
-        jac.J = jac.J @ uu + self.j_regular @ (np.eye(2) - uu)
-        estimator.solve()
-        return gradient_nt_km(estimator)
 
 
 class FeatureBuilder:

@@ -27,9 +27,9 @@ from pydantic import Field
 
 from geomagnav.core.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
-from geomagnav.learning.data import AcrossRestorer, FeatureBuilder, anchor_frame
+from geomagnav.learning.data import FeatureBuilder, anchor_frame
 from geomagnav.navigators.base import Navigator, NavigatorParams
-from geomagnav.navigators.gradient import GradientHeadingEstimator, probe_headings, probes_about
+from geomagnav.navigators.gradient import AcrossRestorer, GradientHeadingEstimator, probe_headings, probes_about
 from geomagnav.core.angles import bearing_deg, circular_mean_deg
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
@@ -131,7 +131,7 @@ class LearnedParams(NavigatorParams):
     restore_across: Literal["off", "features", "both"] = Field(
         "both", description="Where J is irregular only across the last move (an anomaly's gradient "
                            "left there by the last turn), take that part from the last regular J "
-                           "(`geomagnav.learning.data.AcrossRestorer`): \"features\" in the network "
+                           "(`geomagnav.navigators.gradient.AcrossRestorer`): \"features\" in the network "
                            "inputs' estimator, \"both\" also in θ'; the survey never does it.")
     min_angle_deg: float = Field(default=20.0, gt=0, lt=90,
                                  description="Eq 6 move spread of the θ' estimator, deg, as in "

@@ -137,3 +137,87 @@ def test_probe_headings_north_east_as_printed_or_either_side_of_the_meridian():
     assert probe_headings("meridian", 30.0, _elements(math.nan, 30.0), there) == PROBE_HEADINGS
     with pytest.raises(ValueError, match="unknown probes"):
         probe_headings("south", 30.0, here, there)
+
+
+class _VectorPlane:
+    """(Bx, By, Bz) nT linear in (north, east) m: a main field's 6.2 nT/km (Frobenius)."""
+
+    G = np.array([[3e-3, 1e-3], [-2e-3, 2.5e-3], [4e-3, -1.5e-3]])
+    S0 = np.array([25000.0, -3000.0, 40000.0])
+
+    def obs(self, k, n, e, last=math.nan):
+        from geomagnav.field.elements import FieldElements
+        from geomagnav.sim.observation import Observation
+
+        bx, by, bz = self.S0 + self.G @ np.array([n, e])
+        return Observation(k, 0.1 * k, FieldElements(bx, by, bz, math.nan, math.nan, math.nan, math.nan),
+                           n, e, last, 5000.0 if k else 0.0)
+
+    def estimator(self):
+        from geomagnav.field.elements import FieldElements
+        from geomagnav.navigators.gradient import GradientHeadingEstimator
+        from geomagnav.sim.observation import Destination
+
+        sd, so = (FieldElements(*(self.S0 + self.G @ np.array(p)), math.nan, math.nan, math.nan, math.nan)
+                  for p in ((-100000.0, 250000.0), (0.0, 0.0)))
+        est = GradientHeadingEstimator(("Bx", "By", "Bz"), update="broyden", damping=0.25)
+        est.reset(Destination(sd, so, 0.02, ("Bx", "By", "Bz"), "rms"))
+        return est
+
+
+def _fly_east(est, plane, restorer, k0, n, e0, steps):
+    """Straight 5 km moves east from (n, e0); the gradient norm after each, nT/km."""
+    from geomagnav.navigators.gradient import gradient_nt_km
+
+    out = []
+    for j in range(1, steps + 1):
+        est.update(plane.obs(k0 + j, n, e0 + 5000.0 * j, 90.0))
+        out.append(gradient_nt_km(est) if restorer is None else restorer(est))
+    return out
+
+
+@pytest.mark.parametrize("restore", [False, True])
+def test_the_across_restorer_takes_back_a_stale_anomaly_gradient_across_a_straight_track(restore):
+    from geomagnav.navigators.gradient import REGULAR_GRADIENT_NT_KM, AcrossRestorer
+
+    plane = _VectorPlane()
+    est = plane.estimator()
+    restorer = AcrossRestorer(patience=5) if restore else None
+    for k, (n, e) in enumerate([(0.0, 0.0), (5000.0, 0.0), (5000.0, 5000.0)]):
+        est.update(plane.obs(k, n, e, 0.0))
+        if restorer is not None:
+            restorer(est)
+    np.testing.assert_allclose(est.jacobian, plane.G, rtol=1e-9)
+    assert _fly_east(est, plane, restorer, 2, 5000.0, 5000.0, 10) == pytest.approx([6.20] * 10, abs=0.01)
+    est.jac.J[:, 0] += np.array([0.03, -0.02, 0.01])  # a turn inside an anomaly left its gradient across
+    grads = _fly_east(est, plane, restorer, 12, 5000.0, 55000.0, 12)
+    np.testing.assert_allclose(est.jacobian[:, 1], plane.G[:, 1], rtol=1e-6)  # along the track: fresh
+    if not restore:
+        assert min(grads) > REGULAR_GRADIENT_NT_KM  # the anomaly's cross-track part stays in J
+        return
+    assert all(g > REGULAR_GRADIENT_NT_KM for g in grads[:4]) and grads[4] < REGULAR_GRADIENT_NT_KM
+    np.testing.assert_allclose(est.jacobian, plane.G, rtol=1e-6)  # the part across is the regular J's again
+    p = np.array([5000.0, 55000.0 + 5000.0 * 12])
+    dn, de = est.delta
+    np.testing.assert_allclose(p + np.array([dn, de]), [-100000.0, 250000.0], rtol=1e-6)  # eq 7 solved again
+
+
+def test_the_across_restorer_leaves_a_regular_or_along_track_irregular_j_alone():
+    from geomagnav.navigators.gradient import AcrossRestorer
+
+    plane = _VectorPlane()
+    plain, guarded, restorer = plane.estimator(), plane.estimator(), AcrossRestorer(patience=1)
+    rng = np.random.default_rng(0)
+    for k in range(40):  # probes, then a wandering track in the regular field, with noise
+        n, e = 5000.0 * k * np.cos(0.2 * k), 5000.0 * k
+        o = plane.obs(k, n + rng.normal(0, 50), e, 90.0)
+        plain.update(o)
+        guarded.update(o)
+        restorer(guarded)
+        assert plain.theta == guarded.theta
+    np.testing.assert_array_equal(plain.jacobian, guarded.jacobian)
+    dp = guarded.jac.moves[-1][0]
+    guarded.jac.J += np.outer([0.03, -0.02, 0.01], dp / np.hypot(*dp))  # irregular along the last move
+    before = guarded.jacobian.copy()
+    restorer(guarded)
+    np.testing.assert_array_equal(guarded.jacobian, before)
