@@ -23,7 +23,7 @@ import math
 from pydantic import Field, field_validator
 
 from geomagnav.navigators.base import Navigator, NavigatorParams
-from geomagnav.navigators.gradient import AcrossRestorer, GradientHeadingEstimator
+from geomagnav.navigators.gradient import GradientHeadingEstimator
 from geomagnav.core.angles import wrap180
 from geomagnav.sim.objective import ELEMENT_NAMES, Objective, element_vector
 from geomagnav.sim.observation import Command, Destination, Observation
@@ -59,10 +59,6 @@ class BroydenParams(NavigatorParams):
                                           "row); unset: always damping.")
     restart_after: int = Field(5, ge=1, description="Consecutive rises of the measured F after "
                                                     "which J is re-probed and the course restarts.")
-    restore_across: bool = Field(
-        False, description="Where J is irregular only across the last move (an anomaly's gradient "
-                           "left there by the last turn), take that part from the last regular J "
-                           "(`geomagnav.navigators.gradient.AcrossRestorer`).")
 
     @field_validator("components")
     @classmethod
@@ -116,7 +112,6 @@ class Broyden(Navigator):
             p.components, 2, p.min_angle_deg, "broyden", keep_jacobian=p.keep_jacobian, damping=p.damping,
             quiet_damping=p.quiet_damping)
         self.gate = CourseGate(p.smoothing, p.gate_deg, p.max_hold)
-        self.restorer: AcrossRestorer | None = None
 
     def reset(self, destination: Destination, first_observation: Observation) -> None:
         self.destination = destination
@@ -125,7 +120,6 @@ class Broyden(Navigator):
         self.gate.reset()
         self.last_f = math.nan
         self.rises = 0
-        self.restorer = AcrossRestorer() if self.params.restore_across else None
 
     def _restart_due(self, observation: Observation) -> bool:
         f = self.objective(element_vector(observation.measured, self.objective.components))
@@ -142,9 +136,6 @@ class Broyden(Navigator):
             self.gate.reset()
             self.rises = 0
         theta = self.estimator.update(observation)
-        if self.restorer is not None and not self.estimator.probing:
-            self.restorer(self.estimator)
-            theta = self.estimator.theta
         diag = {"theta_calc": theta, "held": 0.0, "restart": float(restart)}
         if self.estimator.probing:
             return Command(theta, diagnostics=diag)
