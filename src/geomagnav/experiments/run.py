@@ -18,7 +18,7 @@ from geomagnav.sim.scenario import Scenario, load_scenario, warn_zone
 from geomagnav.field import zone_warnings_silenced
 from geomagnav.learning.domain import DomainWarning, domain_warnings
 from geomagnav.sim import MissionResult, mission_generators, run_mission
-from geomagnav.sim.diagnosis import leg_diagnosis
+from geomagnav.sim.diagnosis import StopResolutionWarning, leg_diagnosis, stop_notes
 from geomagnav.sim.mission import HOURS_PER_YEAR
 
 __all__ = ["run_scenario", "run_one", "result_record", "write_outputs"]
@@ -31,7 +31,9 @@ def run_scenario(scenario: Scenario | str | Path, method: str, seed: int | None 
     """Run ``method`` on a scenario (object, shipped name or file); seed defaults to the file's.
 
     Readings in NOAA's blackout or caution zones give one warning for the run (`warn_zone`),
-    not one per reading. ``progress`` shows a bar of moves on a terminal; ``max_seconds`` ends
+    not one per reading. With ``warn_domain``, a mission outside the model's training domain and
+    a leg whose stop lies below the noise (`geomagnav.sim.diagnosis.stop_notes`) warn before the
+    run. ``progress`` shows a bar of moves on a terminal; ``max_seconds`` ends
     the run (``end_reason = "time_limit"``) once that much wall-clock time has passed.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, overrides)
@@ -40,6 +42,8 @@ def run_scenario(scenario: Scenario | str | Path, method: str, seed: int | None 
     navigator = sc.navigator(method, rngs["navigator"])
     for note in domain_notes(sc, method, navigator) if warn_domain else ():
         warnings.warn(f"{sc.source}: {note}", DomainWarning, stacklevel=2)
+    for note in stop_notes(sc.spec) if warn_domain else ():
+        warnings.warn(f"{sc.source}: {note}", StopResolutionWarning, stacklevel=2)
     with zone_warnings_silenced():  # `warn_zone` below warns once for the run
         deadline = None if max_seconds is None else time.monotonic() + max_seconds
         with tqdm(total=sc.spec.max_iterations * len(sc.spec.waypoints), desc=f"{sc.name} · {method}",

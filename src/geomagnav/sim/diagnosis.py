@@ -16,13 +16,14 @@ from geomagnav.field import zone_warnings_silenced
 from geomagnav.field.anomalies import sum_delta_xyz
 from geomagnav.sim.mission import LegResult, MissionSpec
 
-__all__ = ["REASONS", "anomaly_nt", "horizontal_gradient", "leg_diagnosis", "reason_of"]
+__all__ = ["REASONS", "StopResolutionWarning", "anomaly_nt", "horizontal_gradient", "stop_resolution", "stop_notes",
+           "leg_diagnosis", "reason_of"]
 
 GRADIENT_STEP_M = 500.0  # half-width of the central differences
 ANOMALY_NT = 100.0  # a departure from the main field that the diagnosis names
 # The kinds of sentence `leg_diagnosis` says, each the text before its first colon
 REASONS = ("anomaly at the start", "anomaly at the destination", "anomaly on the way", "weak gradient",
-           "ambiguous signature", "no limit of the field")
+           "stop below the noise", "ambiguous signature", "no limit of the field")
 
 
 def horizontal_gradient(spec: MissionSpec, lat: float, lon: float) -> tuple[np.ndarray, float]:
@@ -54,8 +55,57 @@ def anomaly_nt(spec: MissionSpec, lat, lon, year) -> np.ndarray:
     return np.linalg.norm(np.array(delta, dtype=float).reshape(3, -1), axis=0).reshape(lat.shape)
 
 
+def stop_resolution(spec: MissionSpec, origin, destination, epsilon: float) -> list[tuple[str, float, float, float]]:
+    """(component, |M_0 - M_d|, tolerance, noise) of each objective component of a leg from
+    ``origin`` to ``destination`` ((lat, lon)).
+
+    The tolerance is how close to the destination's a reading of that component must be for
+    F <= ε (eq 10) when every other component is exact: √n·ε·|M_0 - M_d| for the rms measure,
+    √(n·ε)·|M_0 - M_d| for mse (n components). The noise is a reading's in that component: the
+    magnetometer's σ per axis for Bx, By, Bz; its noisiest axis for F and H; that over H (D) and
+    over F (I) in degrees. Where the tolerance is below the noise, only a reading whose noise
+    happens to be small ends the leg.
+    """
+    m0, md = spec.signature(*origin), spec.signature(*destination)
+    n = len(spec.components)
+    k = math.sqrt(n) * epsilon if spec.measure == "rms" else math.sqrt(n * epsilon)
+    sx, sy, sz = spec.magnetometer.noise
+    worst = max(sx, sy, sz)
+    noise = {"Bx": sx, "By": sy, "Bz": sz, "F": worst, "H": worst,
+             "D": math.degrees(worst / float(md.H)), "I": math.degrees(worst / float(md.F))}
+    out = []
+    for c in spec.components:
+        d = float(getattr(m0, c)) - float(getattr(md, c))
+        if c in ("D", "I"):
+            d = (d + 180.0) % 360.0 - 180.0
+        out.append((c, abs(d), k * abs(d), noise[c]))
+    return out
+
+
+class StopResolutionWarning(UserWarning):
+    """A leg whose stop F <= ε needs, in some objective component, a reading closer to the
+    destination's than that component's noise (`stop_notes`)."""
+
+
+def stop_notes(spec: MissionSpec) -> list[str]:
+    """One sentence per leg whose stop lies below the noise in some objective component
+    (`stop_resolution`): the component that is worst, and the fix (drop it from
+    ``[objective] components``, or raise ε)."""
+    notes, origin = [], spec.start
+    for i, (dest, eps) in enumerate(zip(spec.waypoints, spec.epsilon)):
+        below = [r for r in stop_resolution(spec, origin, dest, eps) if r[2] < r[3]]
+        if below:
+            c, d, tol, sigma = min(below, key=lambda r: r[2] / r[3])
+            unit = "°" if c in ("D", "I") else " nT"
+            notes.append(f"leg {i}: {c} changes only {d:.3g}{unit} along the leg, so F <= ε needs it within "
+                         f"{tol:.2g}{unit} of the destination's, below a reading's {sigma:.2g}{unit} noise: the "
+                         f"leg may never stop (drop {c} from [objective] components, or raise mission.epsilon)")
+        origin = dest
+    return notes
+
+
 def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) -> list[str]:
-    """One sentence per limit the leg met (empty if it arrived).
+    """One sentence per limit the leg met (empty if it stopped within the arrival radius).
 
     - **weak gradient**: at the leg's start one move of ``move_km`` changes (Bx, By, Bz) by less,
       along the gradient's weakest direction, than the noise of the difference of two readings
@@ -63,13 +113,16 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
     - **anomaly**: the truth field departs from the main field by more than `ANOMALY_NT` at the
       leg's start, at its destination, or at a reading on ``path`` ((lat, lon, year) arrays of
       the leg's readings);
+    - **stop below the noise**: the leg did not stop, and in some objective component the stop
+      needs a reading closer to the destination's than that component's noise
+      (`stop_resolution`);
     - **ambiguous signature**: the leg stopped (F <= ε, eq 10), or started inside F <= ε, but not
       within the arrival radius: the signature there lies within ε of the destination's;
     - **no limit of the field**: none of the above applies, so the navigator itself went wrong
       (or, for ``end_reason`` "time_limit", the run's wall-clock limit ended the leg); the
       sentence says how the leg ended.
     """
-    if leg.arrived:
+    if leg.arrived and leg.reached:
         return []
     why = []
     ends = anomaly_nt(spec, [leg.origin[0], leg.destination[0]], [leg.origin[1], leg.destination[1]], spec.epoch)
@@ -91,12 +144,22 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
                        f"{weak:.0f}°/{weak + 180.0:.0f}° (against {s[0]:.1f} nT/km across it); a {move_km:.1f} km "
                        f"move sees {s[-1] * move_km:.1f} nT there, below the {noise:.1f} nT noise of two readings, "
                        "so the gradient estimate (eq 6) cannot resolve that direction")
+    if not leg.reached:
+        eps = spec.epsilon[min(leg.index, len(spec.epsilon) - 1)]
+        below = [r for r in stop_resolution(spec, leg.origin, leg.destination, eps) if r[2] < r[3]]
+        if below:
+            c, d, tol, sigma = min(below, key=lambda r: r[2] / r[3])
+            unit = "°" if c in ("D", "I") else " nT"
+            why.append(f"stop below the noise: F <= ε (eq 10) needs {c} within {tol:.2g}{unit} of the "
+                       f"destination's, as it changes only {d:.3g}{unit} along the leg, but a reading's noise "
+                       f"there is {sigma:.2g}{unit}, so only a reading whose noise happens to be small ends the leg")
     if leg.reached or leg.end_reason == "start_in_stop_set":
         first = "" if leg.reached else "at the leg's first reading, before any move, "
         why.append(f"ambiguous signature: F <= ε (eq 10) held {first}{leg.miss_km:.1f} km from the destination, "
                    "where the field's signature lies within ε of the destination's")
     if not why:
         cause = ("the run's wall-clock limit (--max-seconds) ended it" if leg.end_reason == "time_limit"
+                 else "within the arrival radius but without the stop F <= ε" if leg.arrived
                  else "so the navigator's own headings failed")
         why.append(f"no limit of the field: the leg ended ({leg.end_reason}) after {leg.steps} steps, "
                    f"{leg.miss_km:.1f} km from the destination, with the field regular and its gradient "

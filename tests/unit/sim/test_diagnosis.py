@@ -7,7 +7,8 @@ import math
 import pytest
 
 from geomagnav.sim import LegResult, Magnetometer
-from geomagnav.sim.diagnosis import horizontal_gradient, leg_diagnosis, reason_of
+from geomagnav.sim.diagnosis import (StopResolutionWarning, horizontal_gradient, leg_diagnosis, reason_of, stop_notes,
+                                     stop_resolution)
 
 
 def _leg(**kw) -> LegResult:
@@ -33,9 +34,12 @@ def test_a_weak_gradient_is_named_only_where_one_move_cannot_see_it_through_the_
     assert why == ("no limit of the field: the leg ended (max_iterations) after 150 steps, 50.0 km from the "
                    "destination, with the field regular and its gradient resolvable, so the navigator's own "
                    "headings failed")
-    (why,) = leg_diagnosis(noisy, _leg(), 5.0)  # 9 nT < 14.1 nT
+    why, stop = leg_diagnosis(noisy, _leg(), 5.0)  # 9 nT < 14.1 nT
     assert why.startswith("weak gradient:") and "14.1 nT noise of two readings" in why and "eq 6" in why
-    assert leg_diagnosis(noisy, _leg(arrived=True, miss_km=2.0), 5.0) == []  # an arrived leg needs no reason
+    assert reason_of(stop) == "stop below the noise"  # Bx: 24 nT along the leg, √5·ε·24 = 1.1 nT < 10 nT
+    assert leg_diagnosis(noisy, _leg(arrived=True, reached=True, miss_km=2.0), 5.0) == []  # it stopped there
+    assert [reason_of(w) for w in leg_diagnosis(quiet, _leg(arrived=True, miss_km=2.0), 5.0)] == [
+        "no limit of the field"]  # arrived without the stop: said so
     # a noise-free magnetometer resolves any gradient
     assert [reason_of(w) for w in leg_diagnosis(small_mission(), _leg(), 5.0)] == ["no limit of the field"]
 
@@ -68,9 +72,11 @@ def test_a_run_record_says_why_each_leg_failed():
     # 1.8 nT/km x 5 km is resolved at 1 nT: the 3-step budget, not the field, ended it
     assert not cut["arrived"] and cut["why"] == cut["legs"][0]["why"]
     assert [reason_of(w) for w in cut["why"]] == ["no limit of the field"] and "(max_iterations) after 3 steps" in cut["why"][0]
-    noisy = record({"mission.max_iterations": 3, "sensors.magnetometer_noise_nt": [10.0, 10.0, 10.0]})
-    assert len(noisy["why"]) == 1 and noisy["why"] == noisy["legs"][0]["why"]
+    with pytest.warns(StopResolutionWarning, match="leg 0: Bx changes only 74 nT along the leg"):
+        noisy = record({"mission.max_iterations": 3, "sensors.magnetometer_noise_nt": [10.0, 10.0, 10.0]})
+    assert len(noisy["why"]) == 2 and noisy["why"] == noisy["legs"][0]["why"]
     assert noisy["why"][0].startswith("weak gradient: at the leg's start the field changes 1.79 nT/km")
+    assert noisy["why"][1].startswith("stop below the noise: F <= ε (eq 10) needs Bx within 3.3 nT")
     assert record({})["why"] == []  # arrived
 
 
@@ -92,3 +98,18 @@ def test_anomalies_at_the_endpoints_and_on_the_way_are_named():
     assert anomaly_nt(anomaly, *inside, 2021.0)[0] > 100.0
     why = leg_diagnosis(anomaly, _leg(origin=inside, destination=(20.8, 136.0)), 5.0)
     assert [w.split(":")[0] for w in why] == ["anomaly at the start"]
+
+
+def test_the_stop_resolution_is_each_components_tolerance_against_its_noise(small_mission):
+    spec = small_mission(magnetometer=Magnetometer((2.0, 2.0, 2.0)))
+    rows = {c: r for c, *r in stop_resolution(spec, spec.start, spec.waypoints[0], 0.02)}
+    # linear_field over the leg: Bx changes 40 nT/° x -0.6° = 24 nT, By 180 x 0.8 + 60 x 0.6 = 180 nT
+    assert rows["Bx"][0] == pytest.approx(24.0, rel=1e-6) and rows["By"][0] == pytest.approx(180.0, rel=1e-6)
+    assert rows["Bx"][1] == pytest.approx(math.sqrt(5) * 0.02 * 24.0, rel=1e-6)  # rms over 5 components
+    assert rows["Bx"][2] == 2.0 and rows["I"][2] == pytest.approx(math.degrees(2.0 / 40000.0), rel=0.2)
+    mse = stop_resolution(small_mission(measure="mse"), spec.start, spec.waypoints[0], 0.02)
+    assert mse[0][2] == pytest.approx(math.sqrt(5 * 0.02) * 24.0, rel=1e-6)
+    (note,) = stop_notes(spec)  # 1.07 nT < 2 nT: only Bx
+    assert note.startswith("leg 0: Bx changes only 24 nT") and "drop Bx from [objective] components" in note
+    assert stop_notes(small_mission(magnetometer=Magnetometer((1.0, 1.0, 1.0)))) == []
+    assert stop_notes(small_mission(components=("By", "Bz"), magnetometer=Magnetometer((2.0, 2.0, 2.0)))) == []
