@@ -21,6 +21,7 @@ __all__ = ["REASONS", "StopResolutionWarning", "anomaly_nt", "horizontal_gradien
 
 GRADIENT_STEP_M = 500.0  # half-width of the central differences
 ANOMALY_NT = 100.0  # a departure from the main field that the diagnosis names
+STOP_CHANCE = 0.25  # a stop whose component's reading comes within tolerance less often is named
 # The kinds of sentence `leg_diagnosis` says, each the text before its first colon
 REASONS = ("anomaly at the start", "anomaly at the destination", "anomaly on the way", "weak gradient",
            "stop below the noise", "ambiguous signature", "no limit of the field")
@@ -82,24 +83,39 @@ def stop_resolution(spec: MissionSpec, origin, destination, epsilon: float) -> l
     return out
 
 
+def _hard_stop(spec: MissionSpec, origin, destination, epsilon: float):
+    """The component of `stop_resolution` that a reading's noise keeps out of its tolerance most
+    often, with the chance erf(tol / (σ√2)) that one reading at the destination comes within it,
+    if that chance is below `STOP_CHANCE`; else None."""
+    rows = [(c, d, tol, sigma, math.erf(tol / (sigma * math.sqrt(2.0))) if sigma > 0 else 1.0)
+            for c, d, tol, sigma in stop_resolution(spec, origin, destination, epsilon)]
+    worst = min(rows, key=lambda r: r[4])
+    return worst if worst[4] < STOP_CHANCE else None
+
+
+def _stop_sentence(row) -> str:
+    c, d, tol, sigma, chance = row
+    unit = "°" if c in ("D", "I") else " nT"
+    return (f"{c} changes only {d:.3g}{unit} along the leg, so F <= ε (eq 10) needs it within {tol:.2g}{unit} of "
+            f"the destination's, against a reading's {sigma:.2g}{unit} noise: {100 * chance:.0f} % of readings at "
+            "the destination come that close")
+
+
 class StopResolutionWarning(UserWarning):
-    """A leg whose stop F <= ε needs, in some objective component, a reading closer to the
-    destination's than that component's noise (`stop_notes`)."""
+    """A leg whose stop F <= ε needs, in some objective component, a reading so close to the
+    destination's that its noise rarely allows it (`stop_notes`)."""
 
 
 def stop_notes(spec: MissionSpec) -> list[str]:
-    """One sentence per leg whose stop lies below the noise in some objective component
-    (`stop_resolution`): the component that is worst, and the fix (drop it from
-    ``[objective] components``, or raise ε)."""
+    """One sentence per leg where, in some objective component, fewer than `STOP_CHANCE` of the
+    readings at the destination come within the stop's tolerance (`stop_resolution`): the worst
+    component, and the fix (drop it from ``[objective] components``, or raise ε)."""
     notes, origin = [], spec.start
     for i, (dest, eps) in enumerate(zip(spec.waypoints, spec.epsilon)):
-        below = [r for r in stop_resolution(spec, origin, dest, eps) if r[2] < r[3]]
-        if below:
-            c, d, tol, sigma = min(below, key=lambda r: r[2] / r[3])
-            unit = "°" if c in ("D", "I") else " nT"
-            notes.append(f"leg {i}: {c} changes only {d:.3g}{unit} along the leg, so F <= ε needs it within "
-                         f"{tol:.2g}{unit} of the destination's, below a reading's {sigma:.2g}{unit} noise: the "
-                         f"leg may never stop (drop {c} from [objective] components, or raise mission.epsilon)")
+        row = _hard_stop(spec, origin, dest, eps)
+        if row is not None:
+            notes.append(f"leg {i}: {_stop_sentence(row)}, so the leg may not stop (drop {row[0]} from "
+                         "[objective] components, or raise mission.epsilon)")
         origin = dest
     return notes
 
@@ -113,8 +129,8 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
     - **anomaly**: the truth field departs from the main field by more than `ANOMALY_NT` at the
       leg's start, at its destination, or at a reading on ``path`` ((lat, lon, year) arrays of
       the leg's readings);
-    - **stop below the noise**: the leg did not stop, and in some objective component the stop
-      needs a reading closer to the destination's than that component's noise
+    - **stop below the noise**: the leg did not stop, and in some objective component fewer than
+      `STOP_CHANCE` of the readings at the destination come within the stop's tolerance
       (`stop_resolution`);
     - **ambiguous signature**: the leg stopped (F <= ε, eq 10), or started inside F <= ε, but not
       within the arrival radius: the signature there lies within ε of the destination's;
@@ -145,14 +161,9 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
                        f"move sees {s[-1] * move_km:.1f} nT there, below the {noise:.1f} nT noise of two readings, "
                        "so the gradient estimate (eq 6) cannot resolve that direction")
     if not leg.reached:
-        eps = spec.epsilon[min(leg.index, len(spec.epsilon) - 1)]
-        below = [r for r in stop_resolution(spec, leg.origin, leg.destination, eps) if r[2] < r[3]]
-        if below:
-            c, d, tol, sigma = min(below, key=lambda r: r[2] / r[3])
-            unit = "°" if c in ("D", "I") else " nT"
-            why.append(f"stop below the noise: F <= ε (eq 10) needs {c} within {tol:.2g}{unit} of the "
-                       f"destination's, as it changes only {d:.3g}{unit} along the leg, but a reading's noise "
-                       f"there is {sigma:.2g}{unit}, so only a reading whose noise happens to be small ends the leg")
+        row = _hard_stop(spec, leg.origin, leg.destination, spec.epsilon[min(leg.index, len(spec.epsilon) - 1)])
+        if row is not None:
+            why.append(f"stop below the noise: {_stop_sentence(row)}")
     if leg.reached or leg.end_reason == "start_in_stop_set":
         first = "" if leg.reached else "at the leg's first reading, before any move, "
         why.append(f"ambiguous signature: F <= ε (eq 10) held {first}{leg.miss_km:.1f} km from the destination, "

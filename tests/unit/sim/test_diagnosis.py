@@ -72,11 +72,13 @@ def test_a_run_record_says_why_each_leg_failed():
     # 1.8 nT/km x 5 km is resolved at 1 nT: the 3-step budget, not the field, ended it
     assert not cut["arrived"] and cut["why"] == cut["legs"][0]["why"]
     assert [reason_of(w) for w in cut["why"]] == ["no limit of the field"] and "(max_iterations) after 3 steps" in cut["why"][0]
-    with pytest.warns(StopResolutionWarning, match="leg 0: Bx changes only 74 nT along the leg"):
-        noisy = record({"mission.max_iterations": 3, "sensors.magnetometer_noise_nt": [10.0, 10.0, 10.0]})
-    assert len(noisy["why"]) == 2 and noisy["why"] == noisy["legs"][0]["why"]
+    noisy = record({"mission.max_iterations": 3, "sensors.magnetometer_noise_nt": [10.0, 10.0, 10.0]})
+    assert len(noisy["why"]) == 1 and noisy["why"] == noisy["legs"][0]["why"]
     assert noisy["why"][0].startswith("weak gradient: at the leg's start the field changes 1.79 nT/km")
-    assert noisy["why"][1].startswith("stop below the noise: F <= ε (eq 10) needs Bx within 3.3 nT")
+    with pytest.warns(StopResolutionWarning, match="leg 0: Bx changes only 74 nT along the leg"):
+        noisier = record({"mission.max_iterations": 3, "sensors.magnetometer_noise_nt": [20.0, 20.0, 20.0]})
+    assert [reason_of(w) for w in noisier["why"]] == ["weak gradient", "stop below the noise"]
+    assert "needs it within 3.3 nT of the destination's, against a reading's 20 nT noise: 13 %" in noisier["why"][1]
     assert record({})["why"] == []  # arrived
 
 
@@ -109,7 +111,8 @@ def test_the_stop_resolution_is_each_components_tolerance_against_its_noise(smal
     assert rows["Bx"][2] == 2.0 and rows["I"][2] == pytest.approx(math.degrees(2.0 / 40000.0), rel=0.2)
     mse = stop_resolution(small_mission(measure="mse"), spec.start, spec.waypoints[0], 0.02)
     assert mse[0][2] == pytest.approx(math.sqrt(5 * 0.02) * 24.0, rel=1e-6)
-    (note,) = stop_notes(spec)  # 1.07 nT < 2 nT: only Bx
-    assert note.startswith("leg 0: Bx changes only 24 nT") and "drop Bx from [objective] components" in note
-    assert stop_notes(small_mission(magnetometer=Magnetometer((1.0, 1.0, 1.0)))) == []
-    assert stop_notes(small_mission(components=("By", "Bz"), magnetometer=Magnetometer((2.0, 2.0, 2.0)))) == []
+    assert stop_notes(spec) == []  # 1.07 nT against 2 nT: 41 % of readings come within it
+    (note,) = stop_notes(small_mission(magnetometer=Magnetometer((5.0, 5.0, 5.0))))  # 17 %: only Bx
+    assert note.startswith("leg 0: Bx changes only 24 nT") and "17 % of readings" in note
+    assert "drop Bx from [objective] components" in note
+    assert stop_notes(small_mission(components=("By", "Bz"), magnetometer=Magnetometer((5.0, 5.0, 5.0)))) == []
