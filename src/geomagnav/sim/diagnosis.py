@@ -67,7 +67,8 @@ def stop_resolution(spec: MissionSpec, origin, destination, epsilon: float) -> l
     over F (I) in degrees. Where the tolerance is below the noise, only a reading whose noise
     happens to be small ends the leg.
     """
-    m0, md = spec.signature(*origin), spec.signature(*destination)
+    with zone_warnings_silenced():  # the route's zone warning is the scenario's
+        m0, md = spec.signature(*origin), spec.signature(*destination)
     n = len(spec.components)
     k = math.sqrt(n) * epsilon if spec.measure == "rms" else math.sqrt(n * epsilon)
     sx, sy, sz = spec.magnetometer.noise
