@@ -501,21 +501,27 @@ def plot_robustness(path: Path, results: dict[str, list[dict[str, Any]]], straig
 
 
 def plot_world(path: Path, results: dict[str, list[dict[str, Any]]], docs: Sequence[dict[str, Any]]) -> Path:
-    """Success rate (%) per region and per truth-field group (rows) and method (columns), as
-    annotated heat maps."""
+    """Success rate (%) per region, over all, over the missions with made-up anomalies, and per
+    truth-field group (rows) and method (columns), as annotated heat maps."""
     from geomagnav.experiments import figures as F
 
     plt = F.plt
     methods = list(results)
     repeats = _repeats(results, len(docs))
     regions, groups = _run_labels(docs, repeats * len(docs))
+    made_up = _tile([has_made_up_anomalies(d) for d in docs], repeats * len(docs))
+
+    def picked(g: str, i: int, labels: Sequence[str]) -> bool:
+        return g == "all" or g == labels[i] or (g == WITH_ANOMALIES and made_up[i])
+
     panels = []
-    for labels, order in ((regions, [*WORLD_REGIONS, "all"]), (groups, ["training field", "other model/epoch"])):
-        order = [g for g in order if g == "all" or g in labels]
+    for labels, order in ((regions, [*WORLD_REGIONS, "all", WITH_ANOMALIES]),
+                          (groups, ["training field", "other model/epoch"])):
+        order = [g for g in order if g == "all" or g in labels or (g == WITH_ANOMALIES and any(made_up))]
         grid = np.array([[100 * success_rate(r["reached"] for i, r in enumerate(results[m])
-                                             if g in ("all", labels[i]))[0] for m in methods]
+                                             if picked(g, i, labels))[0] for m in methods]
                          for g in order])
-        counts = [len(labels) if g == "all" else labels.count(g) for g in order]
+        counts = [sum(picked(g, i, labels) for i in range(len(labels))) for g in order]
         panels.append((grid, [f"{g} ({n})" for g, n in zip(order, counts)]))
     with plt.rc_context({**F.STYLE, "axes.grid": False}):
         fig, axes = plt.subplots(2, 1, figsize=(1.1 * len(methods) + 3, 6.8), layout="constrained",
