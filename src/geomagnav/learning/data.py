@@ -32,8 +32,8 @@ import numpy as np
 
 from geomagnav.learning.config import FEATURE_GROUPS, TrainingConfig
 from geomagnav.navigators.base import Navigator
-from geomagnav.navigators.gradient import (PROBE_HEADINGS, REGULAR_GRADIENT_NT_KM, AcrossRestorer,
-                                           GradientHeadingEstimator, gradient_nt_km, probe_headings)
+from geomagnav.navigators.gradient import (PROBE_HEADINGS, REGULAR_GRADIENT_NT_KM, GradientHeadingEstimator,
+                                           gradient_nt_km, probe_headings)
 from geomagnav.core.angles import bearing_deg, wrap360
 from geomagnav.sim.observation import Command, Destination, Observation
 from geomagnav.sim.routes import leg_lengths_km, min_horizontal_nt
@@ -118,8 +118,8 @@ class FeatureBuilder:
     `REGULAR_GRADIENT_NT_KM` (a regular field), else 0.
     A NaN reading (dropout) repeats the last finite signature (the leg's first reading must be
     finite; otherwise the destination's signature is used until a reading arrives).
-    ``restore_across``: the estimator's J goes through an `AcrossRestorer` after every update
-    (off in the survey, so the training data do not depend on it).
+    ``restore_across``: the estimator's (`GradientHeadingEstimator`'s ``restore_across``; off in
+    the survey, so the training data do not depend on it).
     """
 
     def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I"),
@@ -140,10 +140,10 @@ class FeatureBuilder:
         self.last = self.sd
         self.estimator = None
         if {"delta", "anchor", "grad"} & set(self.groups):
-            self.estimator = GradientHeadingEstimator(destination.components, 2, 20.0, "broyden", damping=0.25)
+            self.estimator = GradientHeadingEstimator(destination.components, 2, 20.0, "broyden", damping=0.25,
+                                                      restore_across=restore_across)
             self.estimator.reset(destination)
             self.track = DestinationTrack()
-        self.restorer = AcrossRestorer() if restore_across else None
         self.regular = True  # the last gradient was a main field's (`REGULAR_GRADIENT_NT_KM`)
         self.trusted = True  # ... and its Δ agreed with the destination track
 
@@ -151,15 +151,11 @@ class FeatureBuilder:
     def n_features(self) -> int:
         return 2 * len(self.groups)
 
-    def gradient_nt_km(self) -> float:
-        """The estimator's horizontal gradient norm of (Bx, By, Bz), nT/km (NaN: none of them in J)."""
-        return gradient_nt_km(self.estimator)
-
     def _displacements(self, obs: Observation) -> dict[str, tuple[float, float]]:
         self.estimator.update(obs)
         if self.estimator.delta is None:
             return {"delta": (0.0, 0.0), "anchor": (0.0, 0.0), "grad": (0.0, 1.0)}
-        g = gradient_nt_km(self.estimator) if self.restorer is None else self.restorer(self.estimator)
+        g = gradient_nt_km(self.estimator)
         delta = _capped_km(self.estimator.delta)
         self.regular = not g > REGULAR_GRADIENT_NT_KM
         p = (obs.dr_north_m / 1000.0, obs.dr_east_m / 1000.0)

@@ -29,7 +29,7 @@ from geomagnav.core.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
 from geomagnav.learning.data import FeatureBuilder, anchor_frame
 from geomagnav.navigators.base import Navigator, NavigatorParams
-from geomagnav.navigators.gradient import AcrossRestorer, GradientHeadingEstimator, probe_headings, probes_about
+from geomagnav.navigators.gradient import GradientHeadingEstimator, probe_headings, probes_about
 from geomagnav.core.angles import bearing_deg, circular_mean_deg
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
@@ -219,12 +219,12 @@ class _Learned(Navigator):
         if self.estimator is None or self.estimator.components != tuple(components):
             self.estimator = GradientHeadingEstimator(components, p.gradient_window, p.min_angle_deg, p.gradient_update,
                                                       damping=p.gradient_damping,
-                                                      quiet_damping=p.gradient_quiet_damping)
+                                                      quiet_damping=p.gradient_quiet_damping,
+                                                      restore_across=p.restore_across == "both")
         self.estimator.reset(destination)
         self.bend = _Bend(destination, self.params) if self.params.approach == "bend" else None
         self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature,
                                        restore_across=p.restore_across != "off")
-        self.restorer = AcrossRestorer() if p.restore_across == "both" else None
         self.x0 = self.features(first_observation)
         self.xs: deque = deque(maxlen=self.T)
         self.ys: deque = deque(maxlen=self.T)
@@ -262,9 +262,6 @@ class _Learned(Navigator):
 
     def step(self, observation: Observation) -> Command:
         theta_c = self.estimator.update(observation)  # θ', eq 5-7 (probes first)
-        if self.restorer is not None and not self.estimator.probing:
-            self.restorer(self.estimator)
-            theta_c = self.estimator.theta
         x = self.features(observation)
         if observation.k >= 1:
             self.xs.append(x)

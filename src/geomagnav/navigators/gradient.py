@@ -220,12 +220,15 @@ class GradientHeadingEstimator:
     window, min_angle_deg, update, damping, quiet_damping : see `JacobianEstimator`.
     probe_headings : the probe moves, degrees.
     keep_jacobian : keep J from the previous leg (skipping the probes) instead of re-probing.
+    restore_across : after each eq 7 solve, pass J through a fresh-per-leg `AcrossRestorer`.
     """
 
     def __init__(self, components=("D", "I"), window: int = 2, min_angle_deg: float = 20.0,
                  update: str = "secant", probe_headings=PROBE_HEADINGS, keep_jacobian: bool = False,
-                 damping: float = 1.0, quiet_damping: float | None = None):
+                 damping: float = 1.0, quiet_damping: float | None = None, restore_across: bool = False):
         self.jac = JacobianEstimator(components, window, min_angle_deg, update, damping, quiet_damping)
+        self.restore_across = restore_across
+        self.restorer: AcrossRestorer | None = None
         self.components = self.jac.components
         self.probe_headings = tuple(float(h) for h in probe_headings)
         self.keep_jacobian = keep_jacobian
@@ -244,6 +247,7 @@ class GradientHeadingEstimator:
         self.target = objective.target
         self.weights = 1.0 / np.sqrt(objective.scale)
         self.jac.reset(keep_jacobian=self.keep_jacobian)
+        self.restorer = AcrossRestorer() if self.restore_across else None
         self._probes = 0
         self.probing = self.jac.J is None
         self.theta = math.nan
@@ -275,7 +279,10 @@ class GradientHeadingEstimator:
         s = self._s
         self._current = s if np.all(np.isfinite(s)) else self.jac.predict(obs.dr_north_m, obs.dr_east_m)
         self._last_heading = obs.last_heading_deg
-        return self.solve()
+        self.solve()
+        if self.restorer is not None:
+            self.restorer(self)  # may change J and solve again
+        return self.theta
 
     def solve(self) -> float:
         """Eq 7 with the current J for the last reading: sets ``delta`` and returns θ' (deg);
