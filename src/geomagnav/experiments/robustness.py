@@ -292,6 +292,12 @@ def has_made_up_anomalies(doc: dict[str, Any]) -> bool:
     return len(doc["anomaly"]) > len(_crust_of(doc))
 
 
+def _in_row(row: str, label: str, made_up: bool) -> bool:
+    """Whether a run labelled ``label`` (its region or truth-field group), with made-up
+    anomalies or not, counts in a world table's or figure's ``row``."""
+    return row == "all" or row == label or (row == WITH_ANOMALIES and made_up)
+
+
 def mission_region(index: int, regions: str) -> str:
     """The region of mission ``index``: "paper", or for ``world`` the round-robin of
     `WORLD_REGIONS`."""
@@ -417,8 +423,7 @@ def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[fl
     def rows(labels: Sequence[str], order: Sequence[str]) -> tuple[tuple[str, ...], ...]:
         out = []
         for label in order:
-            pick = [i for i, x in enumerate(labels)
-                    if x == label or label == "all" or (label == WITH_ANOMALIES and made_up[i])]
+            pick = [i for i, x in enumerate(labels) if _in_row(label, x, made_up[i])]
             if not pick:
                 continue
             for m, recs in results.items():
@@ -510,18 +515,14 @@ def plot_world(path: Path, results: dict[str, list[dict[str, Any]]], docs: Seque
     repeats = _repeats(results, len(docs))
     regions, groups = _run_labels(docs, repeats * len(docs))
     made_up = _tile([has_made_up_anomalies(d) for d in docs], repeats * len(docs))
-
-    def picked(g: str, i: int, labels: Sequence[str]) -> bool:
-        return g == "all" or g == labels[i] or (g == WITH_ANOMALIES and made_up[i])
-
     panels = []
     for labels, order in ((regions, [*WORLD_REGIONS, "all", WITH_ANOMALIES]),
                           (groups, ["training field", "other model/epoch"])):
         order = [g for g in order if g == "all" or g in labels or (g == WITH_ANOMALIES and any(made_up))]
         grid = np.array([[100 * success_rate(r["reached"] for i, r in enumerate(results[m])
-                                             if picked(g, i, labels))[0] for m in methods]
+                                             if _in_row(g, labels[i], made_up[i]))[0] for m in methods]
                          for g in order])
-        counts = [sum(picked(g, i, labels) for i in range(len(labels))) for g in order]
+        counts = [sum(_in_row(g, x, m) for x, m in zip(labels, made_up)) for g in order]
         panels.append((grid, [f"{g} ({n})" for g, n in zip(order, counts)]))
     with plt.rc_context({**F.STYLE, "axes.grid": False}):
         fig, axes = plt.subplots(2, 1, figsize=(1.1 * len(methods) + 3, 6.8), layout="constrained",
