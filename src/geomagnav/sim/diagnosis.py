@@ -162,7 +162,7 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
                        f"move sees {s[-1] * move_km:.1f} nT there, below the {noise:.1f} nT noise of two readings, "
                        "so the gradient estimate (eq 6) cannot resolve that direction")
     if not leg.reached:
-        row = _hard_stop(spec, leg.origin, leg.destination, spec.epsilon[min(leg.index, len(spec.epsilon) - 1)])
+        row = _hard_stop(spec, leg.origin, leg.destination, spec.epsilon[leg.index])
         if row is not None:
             why.append(f"stop below the noise: {_stop_sentence(row)}")
     if leg.reached or leg.end_reason == "start_in_stop_set":
