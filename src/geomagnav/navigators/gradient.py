@@ -25,7 +25,7 @@ from geomagnav.sim.objective import Objective, element_vector
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
 __all__ = ["PROBE_HEADINGS", "REGULAR_GRADIENT_NT_KM", "meridian_heading", "probes_about", "probe_headings",
-           "JacobianEstimator", "GradientHeadingEstimator", "gradient_nt_km", "AcrossRestorer", "Gradient2DParams",
+           "InnovationGate", "JacobianEstimator", "GradientHeadingEstimator", "gradient_nt_km", "AcrossRestorer", "Gradient2DParams",
            "Gradient2D"]
 
 _ANGULAR = frozenset({"D", "I"})
@@ -68,6 +68,35 @@ def probe_headings(probes: str, spread_deg: float, measured, destination) -> tup
     return probes_about(meridian_heading(measured, destination), spread_deg)
 
 
+class InnovationGate:
+    """Tells an innovation beyond the noise: one component of ν = ΔS − J·Δp more than ``gate``
+    robust scales from zero on the same side two moves in a row.
+
+    The scale is 1.4826 × the median |ν| of the last ``scale_window`` innovations within the
+    gate; the first 10 innovations all enter it and get no verdict (None). One outlying reading
+    enters two differences with opposite signs, so it is never loud; a turn with a wrong J, or a
+    field that bends (an anomaly), is.
+    """
+
+    def __init__(self, gate: float = 3.0, scale_window: int = 40):
+        self.gate = float(gate)
+        self.innovations: deque[np.ndarray] = deque(maxlen=int(scale_window))
+        self._side: np.ndarray | None = None
+
+    def __call__(self, nu: np.ndarray) -> bool | None:
+        """The verdict on the next innovation ``nu`` (None while the scale has fewer than 10)."""
+        if len(self.innovations) < 10:
+            self.innovations.append(nu)
+            return None
+        scale = 1.4826 * np.median(np.abs(np.array(self.innovations)), axis=0)
+        side = np.sign(nu) * (np.abs(nu) > self.gate * scale)
+        loud = self._side is not None and bool(np.any((side != 0) & (side == self._side)))
+        self._side = side
+        if not side.any():
+            self.innovations.append(nu)  # the scale is the noise's: an anomaly stays loud
+        return loud
+
+
 class JacobianEstimator:
     """Local Jacobian J (n components × [north, east]) of the measured elements, eq 5-6.
 
@@ -81,9 +110,10 @@ class JacobianEstimator:
     ``quiet_damping`` η_q set, the update uses η only when the innovation ν = ΔS - J·Δp of this
     move and of the last both leave, in some component and on the same side, ``gate`` robust
     scales (1.4826 × the median |ν| of the last ``scale_window`` moves within the gate; the
-    first 10 moves update at η and all enter the scale), and η_q otherwise:
+    first 10 moves update at η and all enter the scale; `InnovationGate`), and η_q otherwise:
     noise-like innovations (and a single outlying reading) are averaged over about 1/η_q moves,
-    while a turn or a change of the field (an anomaly) still moves J at η.
+    while a turn or a change of the field (an anomaly) still moves J at η. ``loud`` is the gate's
+    verdict on the last reading's innovation (None without a rank-one update), with or without η_q.
 
     Readings with a NaN component are skipped: the next finite reading is differenced against
     the last finite one, over the longer dead-reckoned displacement.
@@ -112,8 +142,8 @@ class JacobianEstimator:
         self.moves: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=self.window)
         self.last_s: np.ndarray | None = None
         self.last_p: np.ndarray | None = None
-        self.innovations: deque[np.ndarray] = deque(maxlen=self.scale_window)
-        self._side = np.zeros(len(self.components))
+        self.innovation_gate = InnovationGate(self.gate, self.scale_window)
+        self.loud: bool | None = None
 
     def _diff(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         d = a - b
@@ -135,6 +165,7 @@ class JacobianEstimator:
 
     def add(self, s: np.ndarray, north: float, east: float) -> bool:
         """Learn from a reading ``s`` at DR position (north, east); True if J changed."""
+        self.loud = None
         if not np.all(np.isfinite(s)):
             return False
         p = np.array([north, east], dtype=float)
@@ -156,24 +187,10 @@ class JacobianEstimator:
             self.J = np.linalg.solve(dP.T @ dP, dP.T @ dS).T  # eq 6, least squares over moves
         else:
             nu = ds - self.J @ dp
-            self.J = self.J + self._eta(nu) * np.outer(nu, dp) / (dp @ dp)  # rank-one
+            self.loud = self.innovation_gate(nu)
+            eta = self.quiet_damping if self.quiet_damping is not None and self.loud is False else self.damping
+            self.J = self.J + eta * np.outer(nu, dp) / (dp @ dp)  # rank-one
         return True
-
-    def _eta(self, nu: np.ndarray) -> float:
-        """η of the rank-one update for the innovation ``nu``."""
-        if self.quiet_damping is None:
-            return self.damping
-        if len(self.innovations) < 10:
-            self.innovations.append(nu)
-            return self.damping
-        scale = 1.4826 * np.median(np.abs(np.array(self.innovations)), axis=0)
-        side = np.sign(nu) * (np.abs(nu) > self.gate * scale)
-        # the same side twice: one outlying reading enters two differences, with either sign
-        loud = bool(np.any((side != 0) & (side == self._side)))
-        self._side = side
-        if not side.any():
-            self.innovations.append(nu)  # the scale is the noise's: an anomaly stays loud
-        return self.damping if loud else self.quiet_damping
 
     def predict(self, north: float, east: float) -> np.ndarray | None:
         """The signature at DR position (north, east) from the last finite reading and J."""
@@ -284,6 +301,14 @@ class GradientHeadingEstimator:
             self.restorer(self)  # may change J and solve again
         return self.theta
 
+    def reprobe(self) -> None:
+        """Forget J and probe again from here: the next move turns 90° from the last (``theta``),
+        and eq 6 over these two moves gives J afresh (``probing`` until then)."""
+        self.jac.J = None
+        self.probing, self.delta = True, None
+        last = self._last_heading
+        self.theta = (last + 90.0) % 360.0 if math.isfinite(last) else self.probe_headings[-1]
+
     def solve(self) -> float:
         """Eq 7 with the current J for the last reading: sets ``delta`` and returns θ' (deg);
         call it again after changing J."""
@@ -325,12 +350,14 @@ class AcrossRestorer:
     which no later move corrects, and which keeps the whole J above the main field's bound
     (`REGULAR_GRADIENT_NT_KM`) long after the anomaly is behind. Called after each update, it
     keeps J_r, the J of the last regular step; where J is irregular but its gradient along the
-    last move u, which the update keeps fresh, is regular,
+    last move u, which the update keeps fresh, is regular, ``patience`` steps in a row,
 
         J ← J·uuᵀ + J_r·(I − uuᵀ)
 
-    and eq 7's Δ and θ' are solved again. A main field's J is never irregular, so outside
-    anomalies this changes nothing.
+    and eq 7's Δ and θ' are solved again. Where the leg has had no regular step (it started
+    inside an anomaly, so the probes measured the anomaly's J), there is no J_r: the estimator
+    probes again instead (`GradientHeadingEstimator.reprobe`). A main field's J is never
+    irregular, so outside anomalies this changes nothing.
     """
 
     def __init__(self, patience: int = 5):
@@ -340,7 +367,7 @@ class AcrossRestorer:
 
     def __call__(self, estimator: GradientHeadingEstimator) -> float:
         """Inspect (and maybe change) ``estimator``'s J after its update; returns its gradient
-        norm (`gradient_nt_km`) after the change."""
+        norm (`gradient_nt_km`) after the change (NaN after a re-probe: no J)."""
         g = gradient_nt_km(estimator)
         jac = estimator.jac
         if not g > REGULAR_GRADIENT_NT_KM:
@@ -348,10 +375,9 @@ class AcrossRestorer:
                 self.j_regular = jac.J.copy()
             self.stale = 0
             return g
-        if self.j_regular is None or not jac.moves or estimator.delta is None:
+        if not jac.moves or estimator.delta is None:
             return g
         dp = jac.moves[-1][0]
-        uu = np.outer(dp, dp) / float(dp @ dp)
         if 1000.0 * float(np.linalg.norm(jac.J[_vector_rows(estimator)] @ dp)) / math.sqrt(dp @ dp) \
                 > REGULAR_GRADIENT_NT_KM:
             self.stale = 0  # the field along the move is irregular too: an anomaly here
@@ -360,6 +386,10 @@ class AcrossRestorer:
         if self.stale < self.patience:
             return g
         self.stale = 0
+        if self.j_regular is None:
+            estimator.reprobe()
+            return math.nan
+        uu = np.outer(dp, dp) / float(dp @ dp)
         jac.J = jac.J @ uu + self.j_regular @ (np.eye(2) - uu)
         estimator.solve()
         return gradient_nt_km(estimator)

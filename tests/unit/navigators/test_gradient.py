@@ -94,6 +94,36 @@ def test_quiet_damping_averages_noise_like_innovations_and_follows_a_lasting_cha
         np.testing.assert_allclose(jac.J[:, 1] - before[:, 1], expected * jump / 5000.0, rtol=1e-9)
 
 
+def test_innovation_gate_tells_a_bending_field_from_noise_and_from_one_outlying_reading():
+    from geomagnav.navigators.gradient import InnovationGate
+
+    rng = np.random.default_rng(0)
+    gate = InnovationGate(gate=3.0)
+    verdicts = [gate(rng.normal(0.0, 1.0, 3)) for _ in range(200)]
+    assert verdicts[:10] == [None] * 10 and not any(verdicts[10:])  # Gaussian noise: never loud
+    outlier = np.array([0.0, 9.0, 0.0])
+    assert gate(outlier) is False and gate(-outlier) is False  # one bad reading: two differences, either sign
+    assert gate(np.zeros(3)) is False
+    bend = np.array([0.0, 0.0, 6.0])
+    assert [gate(bend) for _ in range(3)] == [False, True, True]  # the same side, move after move
+    assert len(gate.innovations) == 40  # the loud ones never enter the scale
+
+
+def test_the_estimator_reports_the_gates_verdict_on_each_reading(plane):
+    jac = JacobianEstimator(("D", "I"), update="broyden", damping=0.25)
+    rng = np.random.default_rng(1)
+    for k in range(30):
+        p = np.array([5000.0 * min(k, 1), 5000.0 * max(k - 1, 0)])
+        jac.add(plane.S0 + plane.G @ p + rng.normal(0.0, 2e-3, 2), *p)
+        assert jac.loud is (None if k < 13 else False)  # the probes give J; then 10 innovations give the scale
+    for _ in range(2):
+        p = jac.last_p + np.array([0.0, 5000.0])
+        jac.add(jac.last_s + jac.J @ np.array([0.0, 5000.0]) + np.array([0.0, 0.1]), *p)
+    assert jac.loud is True
+    jac.add(np.array([math.nan, 1.0]), *(jac.last_p + 5000.0))
+    assert jac.loud is None  # no innovation without a reading
+
+
 def _elements(D, I):  # noqa: E741 -- the paper's symbol
     return FieldElements(Bx=math.nan, By=math.nan, Bz=math.nan, F=math.nan, H=math.nan, I=I, D=D)
 
@@ -221,3 +251,23 @@ def test_the_across_restorer_leaves_a_regular_or_along_track_irregular_j_alone()
     before = guarded.jacobian.copy()
     restorer(guarded)
     np.testing.assert_array_equal(guarded.jacobian, before)
+
+
+def test_the_across_restorer_probes_again_where_the_leg_had_no_regular_step():
+    from geomagnav.navigators.gradient import REGULAR_GRADIENT_NT_KM, AcrossRestorer, gradient_nt_km
+
+    plane = _VectorPlane()
+    est = plane.estimator()
+    for k, (n, e) in enumerate([(0.0, 0.0), (5000.0, 0.0), (5000.0, 5000.0)]):
+        est.update(plane.obs(k, n, e, 0.0))
+    est.jac.J[:, 0] += np.array([0.03, -0.02, 0.01])  # the probes measured an anomaly's gradient
+    restorer = AcrossRestorer(patience=5)  # no J_r: the leg started inside the anomaly
+    grads = _fly_east(est, plane, restorer, 2, 5000.0, 5000.0, 5)
+    assert all(g > REGULAR_GRADIENT_NT_KM for g in grads[:4]) and math.isnan(grads[4])
+    assert est.probing and est.jacobian is None and est.delta is None
+    assert est.theta == pytest.approx(180.0)  # 90° from the last move (east)
+    est.update(plane.obs(8, 0.0, 30000.0, 180.0))  # the probe move south
+    assert not est.probing
+    np.testing.assert_allclose(est.jacobian, plane.G, rtol=1e-6)  # eq 6 over the last two moves
+    assert restorer(est) == gradient_nt_km(est) < REGULAR_GRADIENT_NT_KM
+    assert restorer.j_regular is not None
