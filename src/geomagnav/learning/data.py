@@ -118,12 +118,14 @@ class FeatureBuilder:
     `REGULAR_GRADIENT_NT_KM` (a regular field), else 0.
     A NaN reading (dropout) repeats the last finite signature (the leg's first reading must be
     finite; otherwise the destination's signature is used until a reading arrives).
-    ``restore_across``: the estimator's (`GradientHeadingEstimator`'s ``restore_across``; off in
-    the survey, so the training data do not depend on it).
+    ``restore_across``: the estimator's (`GradientHeadingEstimator`'s ``restore_across``);
+    ``innovation_gate``: the track also ignores Δ_k where the estimator's innovation is loud
+    (`JacobianEstimator.loud`: a field that bends, as an anomaly's does before its gradient
+    exceeds the bound). Both are off in the survey, so the training data do not depend on them.
     """
 
     def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I"),
-                 restore_across: bool = False):
+                 restore_across: bool = False, innovation_gate: bool = False):
         unknown = [g for g in groups if g not in FEATURE_GROUPS]
         if unknown:
             raise ValueError(f"unknown feature groups {unknown}")
@@ -144,6 +146,7 @@ class FeatureBuilder:
                                                       restore_across=restore_across)
             self.estimator.reset(destination)
             self.track = DestinationTrack()
+        self.innovation_gate = innovation_gate
         self.regular = True  # the last gradient was a main field's (`REGULAR_GRADIENT_NT_KM`)
         self.trusted = True  # ... and its Δ agreed with the destination track
 
@@ -159,7 +162,7 @@ class FeatureBuilder:
         delta = _capped_km(self.estimator.delta)
         self.regular = not g > REGULAR_GRADIENT_NT_KM
         p = (obs.dr_north_m / 1000.0, obs.dr_east_m / 1000.0)
-        est = self.track.update(p, delta, self.regular)
+        est = self.track.update(p, delta, self.regular and not (self.innovation_gate and self.estimator.jac.loud))
         self.trusted = self.track.accepted
         anchor = _capped_km((1000.0 * (est[0] - p[0]), 1000.0 * (est[1] - p[1])))
         return {"delta": delta if self.trusted else anchor, "anchor": anchor,

@@ -166,6 +166,17 @@ class LearnedParams(NavigatorParams):
                           "not accept: a gradient above the main field's, or a Δ that disagrees "
                           "with the dead-reckoned destination (only models with region-free "
                           "inputs keep that track; for the others it has no effect).")
+    track_innovation_gate: bool = Field(
+        True, description="The destination track also ignores Δ where the features' estimator's "
+                          "innovation ν = ΔS − J·Δp lies beyond 3 robust scales of its noise on "
+                          "the same side two moves in a row (`geomagnav.navigators.gradient."
+                          "InnovationGate`): a field that bends, as an anomaly's does before its "
+                          "gradient exceeds the main field's bound; the survey never does it.")
+    hold_until_regular: bool = Field(
+        True, description="Hold the last move's heading while the leg has had no regular step "
+                          "(it started inside an anomaly: J, Δ and the destination track are the "
+                          "anomaly's, so neither θ' nor the network has anything to steer by); "
+                          "only models with region-free inputs keep the track.")
     approach: Literal["straight", "bend"] = Field(
         "straight",
         description="\"straight\": steer the fused heading to the end; \"bend\": from 3x to go "
@@ -224,7 +235,8 @@ class _Learned(Navigator):
         self.estimator.reset(destination)
         self.bend = _Bend(destination, self.params) if self.params.approach == "bend" else None
         self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature,
-                                       restore_across=p.restore_across != "off")
+                                       restore_across=p.restore_across != "off",
+                                       innovation_gate=p.track_innovation_gate)
         self.x0 = self.features(first_observation)
         self.xs: deque = deque(maxlen=self.T)
         self.ys: deque = deque(maxlen=self.T)
@@ -261,6 +273,15 @@ class _Learned(Navigator):
         return float(headings[0]), diag
 
     def step(self, observation: Observation) -> Command:
+        command = self._fused(observation)
+        f = self.features
+        if (self.params.hold_until_regular and f.estimator is not None and f.track.estimate is None
+                and not f.regular and not self.estimator.probing and math.isfinite(observation.last_heading_deg)):
+            return Command(observation.last_heading_deg, diagnostics={**command.diagnostics, "hold": 1.0})
+        return command
+
+    def _fused(self, observation: Observation) -> Command:
+        """Algorithm 1's heading for ``observation``: the probes, then eq 35's fusion."""
         theta_c = self.estimator.update(observation)  # θ', eq 5-7 (probes first)
         x = self.features(observation)
         if observation.k >= 1:
@@ -364,7 +385,7 @@ class PaperParams(LearnedParams):
     """``[methods.attention-dr-paper]``: `LearnedParams` with the printed method's defaults:
     Algorithm 1's probes θ1 = 0, θ2 = 90, θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction
     every T steps (eq 19's windows), eq 34 from the first prediction, J as measured (no
-    `AcrossRestorer`), the model ``model-paper``
+    `AcrossRestorer`), no course held and no innovation gate, the model ``model-paper``
     (eq 18-22 inputs, heading target; eq 34 two-sided from its sidecar)."""
 
     prediction: Literal["step", "window"] = Field(
@@ -381,6 +402,10 @@ class PaperParams(LearnedParams):
         default=0, ge=0, description=LearnedParams.model_fields["warmup_steps"].description)
     restore_across: Literal["off", "features", "both"] = Field(
         "off", description=LearnedParams.model_fields["restore_across"].description)
+    track_innovation_gate: bool = Field(
+        False, description=LearnedParams.model_fields["track_innovation_gate"].description)
+    hold_until_regular: bool = Field(
+        False, description=LearnedParams.model_fields["hold_until_regular"].description)
 
 
 class AttentionDRPaper(_Learned):

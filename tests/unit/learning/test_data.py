@@ -263,3 +263,37 @@ def test_survey_flies_the_configured_probes_then_the_bearing(probes, expected):
     headings = [nav.step(Observation(k, 0.0, fe(30.0), 0.0, 0.0, 0.0, 0.0)).heading_deg for k in range(3)]
     np.testing.assert_allclose(headings, expected + [90.0])
 
+
+
+def test_the_innovation_gate_keeps_a_bending_fields_delta_out_of_the_destination_track():
+    from geomagnav.field.elements import FieldElements
+    from geomagnav.sim.observation import Destination, Observation
+
+    G = np.array([[3e-3, 1e-3], [-2e-3, 2.5e-3], [4e-3, -1.5e-3]])  # nT/m: a main field's 6.2 nT/km
+    S0 = np.array([25000.0, -3000.0, 40000.0])
+
+    def field(n, e, bend):  # a curvature (an anomaly's flank) from 100 km east on, if ``bend``
+        s = S0 + G @ np.array([n, e])
+        return s + (np.array([0.0, 0.0, 5e-8]) * max(e - 100000.0, 0.0) ** 2 if bend else 0.0)
+
+    def fe(s):
+        return FieldElements(*s, math.nan, math.nan, math.nan, math.nan)
+
+    dest = Destination(fe(field(0.0, 400000.0, False)), fe(field(0.0, 0.0, False)), 0.02, ("Bx", "By", "Bz"), "rms")
+    out = {}
+    for gate in (False, True):
+        rng = np.random.default_rng(3)
+        track = [(5000.0 * min(k, 1), 5000.0 * max(k - 1, 0)) for k in range(40)]  # probes, then east
+        first = Observation(0, 0.0, fe(field(0.0, 0.0, True)), 0.0, 0.0, math.nan, 0.0)
+        fb = FeatureBuilder(("delta", "anchor", "grad"), dest, first, ("Bx", "By"), innovation_gate=gate)
+        fb(first)
+        flags = []
+        for k, (n, e) in enumerate(track[1:], 1):
+            s = field(n, e, True) + rng.normal(0.0, 1.0, 3)
+            fb(Observation(k, 0.1 * k, fe(s), n, e, 0.0 if k == 1 else 90.0, 5000.0))
+            flags.append((fb.regular, fb.trusted, fb.estimator.jac.loud))
+        out[gate] = flags
+    assert out[False][:20] == out[True][:20]  # a straight field: the same track
+    assert all(regular for regular, _, _ in out[True])  # the bend stays below the main field's bound
+    assert not any(loud is True and trusted for _, trusted, loud in out[True])  # a loud step is never accepted
+    assert any(loud is True and trusted for _, trusted, loud in out[False])  # without the gate, some are

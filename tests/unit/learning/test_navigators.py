@@ -214,3 +214,20 @@ def test_flight_does_not_import_torch(method):
             "print(r.steps, 'torch' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert int(out[0]) > 0 and out[1] == "False"
+
+
+def test_a_leg_that_starts_inside_an_anomaly_holds_its_course_until_the_field_is_regular(tmp_path):
+    from importlib.resources import files
+
+    text = (files("geomagnav") / "scenarios" / "paper-clean.toml").read_text()
+    path = tmp_path / "start-dipole.toml"
+    path.write_text(text + '\n[[anomaly]]\ntype = "dipole"\nlat = 22.6\nlon = 132.9\nseafloor_depth_m = 3700.0\n'
+                           'burial_depth_m = 2100.0\nmoment = 5.3e11\n')
+    held = _run("attention-dr", path).trajectory
+    hold = np.nan_to_num(held["diag_hold"]) == 1.0
+    k = np.flatnonzero(hold)
+    assert k.size >= 3 and k[0] == 2  # from the end of the probes
+    np.testing.assert_allclose(held["heading_cmd"][k], held["heading_cmd"][1])  # the last probe's heading
+    free = _run("attention-dr", path, hold_until_regular=False).trajectory
+    assert "diag_hold" not in free and not np.allclose(free["heading_cmd"][k], free["heading_cmd"][1])
+    assert "diag_hold" not in _run("attention-dr").trajectory  # a main field is regular from the start
