@@ -5,7 +5,9 @@ flown twice per run seed (`geomagnav.experiments.paired.fly_paired`): as the mis
 it plus the ``--base`` overrides, and with the ``--set`` overrides instead; both are dotted keys
 with TOML values, ``--set methods.broyden.damping=0.1`` (repeat the option for more keys).
 Each row gives the runs reached in each arm, those reached in one arm only, and McNemar's exact
-p-value; with several seeds, a last block pools them. ``--by-region`` adds a block per ocean
+p-value, then, over the runs both arms reached, the median km over the straight line in each, how
+many runs the second arm flew shorter and longer, and Wilcoxon's signed-rank p-value; with
+several seeds, a last block pools them. ``--by-region`` adds a block per ocean
 region, every seed pooled.
 
 Run:  .venv/bin/python benchmarks/bench_paired.py --set KEY=VALUE [--base KEY=VALUE]
@@ -21,7 +23,7 @@ import time
 import tomllib
 from typing import Any
 
-from geomagnav.experiments.paired import fly_paired, paired_rows, seed_rows
+from geomagnav.experiments.paired import HEADER, fly_paired, paired_rows, seed_rows
 
 
 def overrides(items: list[str]) -> dict[str, Any]:
@@ -58,12 +60,10 @@ def main() -> None:
     print(f"world seeds {a.seeds}: {sum(res.flown.values())} mission files flown, {sum(res.left_out.values())} "
           f"left out (an arm cannot load them); {a.repeats} run seeds each; {time.perf_counter() - t0:.0f} s")
     print(f"first arm {first or 'as written'}, second {second}")
-    print("| seed | method | missions | first | second | first only | second only | McNemar p |\n"
-          "|---|---|---|---|---|---|---|---|")
+    print(HEADER.format("seed"))
     print("\n".join(seed_rows(res)))
     if a.by_region:
-        print("| region (seeds pooled) | method | missions | first | second | first only | second only | McNemar p |\n"
-              "|---|---|---|---|---|---|---|---|")
+        print(HEADER.format("region (seeds pooled)"))
         for region, pairs in res.by_region.items():
             print("\n".join(paired_rows(region, pairs)))
 

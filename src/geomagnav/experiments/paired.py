@@ -8,7 +8,8 @@ the change with the luck of the draw. Here each world mission of each seed, and 
 same route, anomalies, noise and run seed (seed + i + r·10⁶ for repeat r, as ``--repeats``
 flies them). A mission either arm cannot load (a `ConfigError`) is left out of both, and
 counted. `paired_rows` tabulates each (method, kind) with McNemar's exact test
-(`geomagnav.experiments.stats.paired_success`).
+(`geomagnav.experiments.stats.paired_success`) and, over the runs both arms reached, the path
+ratios (km flown over the straight line) with Wilcoxon's signed-rank test (`paired_ratio`).
 """
 
 from __future__ import annotations
@@ -25,11 +26,12 @@ from tqdm.auto import tqdm
 
 from geomagnav.core.workers import process_pool
 from geomagnav.experiments.robustness import REPEAT_SEED_STRIDE, mission_region, write_missions
-from geomagnav.experiments.stats import paired_success
+from geomagnav.experiments.stats import paired_ratio, paired_success
 
-__all__ = ["PairedResults", "fly_paired", "paired_rows", "seed_rows"]
+__all__ = ["HEADER", "PairedResults", "fly_paired", "paired_rows", "seed_rows"]
 
-Pairs = dict[tuple[str, str], list[tuple[bool, bool]]]  # (method, kind) → [(first, second)] per run
+Run = tuple[bool, float]  # (reached, km flown / straight km)
+Pairs = dict[tuple[str, str], list[tuple[Run, Run]]]  # (method, kind) → [(first, second)] per run
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,8 +53,9 @@ class PairedResults:
         return out
 
 
-def _fly(job: tuple[str, str, int, Mapping[str, Any] | None]) -> bool | None:
-    """Whether the run reached its destination; None when the overrides cannot load the mission."""
+def _fly(job: tuple[str, str, int, Mapping[str, Any] | None]) -> Run | None:
+    """Whether the run reached its destination, and its km over the straight line; None when the
+    overrides cannot load the mission."""
     from geomagnav.core.errors import ConfigError
     from geomagnav.experiments.run import run_scenario
 
@@ -60,9 +63,10 @@ def _fly(job: tuple[str, str, int, Mapping[str, Any] | None]) -> bool | None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            return run_scenario(path, method, seed, dict(overrides) if overrides else None, warn_domain=False)[1].reached
+            result = run_scenario(path, method, seed, dict(overrides) if overrides else None, warn_domain=False)[1]
         except ConfigError:
             return None
+    return result.reached, result.distance_km / result.straight_km
 
 
 def fly_paired(seeds: Sequence[int], missions: int, repeats: int, methods: Sequence[str],
@@ -104,14 +108,23 @@ def fly_paired(seeds: Sequence[int], missions: int, repeats: int, methods: Seque
     return results
 
 
+HEADER = ("| {} | method | missions | first | second | first only | second only | McNemar p "
+          "| km / straight, both reached: first → second | shorter, longer | Wilcoxon p |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|")
+
+
 def paired_rows(label: str, pairs: Pairs) -> list[str]:
-    """Markdown rows: label, method, kind, reached in each arm, in one arm only, McNemar's p."""
+    """Markdown rows (`HEADER`): label, method, kind, reached in each arm, in one arm only,
+    McNemar's p; over the runs reached in both, the median path ratios, the runs the second arm
+    flew shorter and longer, Wilcoxon's p."""
     out = []
     for (method, kind), runs in sorted(pairs.items()):
-        r = paired_success(runs)
+        r = paired_success([(a[0], b[0]) for a, b in runs])
+        q = paired_ratio([(a[1], b[1]) for a, b in runs if a[0] and b[0]])
         out.append(f"| {label} | {method} | {kind} | {r.first}/{r.n} ({100 * r.first / r.n:.1f}%) "
                    f"| {r.second}/{r.n} ({100 * r.second / r.n:.1f}%) | {r.first_only} | {r.second_only} "
-                   f"| {r.p_value:.2f} |")
+                   f"| {r.p_value:.2f} | {q.first:.3f} → {q.second:.3f} ({q.n}) | {q.shorter}, {q.longer} "
+                   f"| {q.p_value:.2g} |")
     return out
 
 

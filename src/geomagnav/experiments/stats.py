@@ -14,7 +14,9 @@ or bootstrap interval would also respect the bound, but changes the interval's m
 
 Paired successes. Two arms flown on the same runs (a run reached or not in each) are compared by
 McNemar's exact test: of the b runs reached in the first arm only and the c reached in the second
-only, b is Binomial(b + c, 1/2) when the arms do not differ (`paired_success`).
+only, b is Binomial(b + c, 1/2) when the arms do not differ (`paired_success`). The path
+ratios (km flown over the straight line) of the runs both arms reached are compared by
+Wilcoxon's signed-rank test over the runs whose ratio changed (`paired_ratio`).
 """
 
 from __future__ import annotations
@@ -110,6 +112,31 @@ def paired_success(pairs: Iterable[tuple[bool, bool]]) -> PairedSuccess:
     b, c = int(np.sum(a[:, 0] & ~a[:, 1])), int(np.sum(~a[:, 0] & a[:, 1]))
     p = float(_st.binomtest(b, b + c, 0.5).pvalue) if b + c else 1.0
     return PairedSuccess(len(a), int(a[:, 0].sum()), int(a[:, 1].sum()), b, c, p)
+
+
+@dataclass(frozen=True)
+class PairedRatio:
+    """Two arms' path ratios on the same ``n`` runs (each reached in both): the medians
+    (``first``, ``second``), the runs the second arm flew shorter or longer, and Wilcoxon's
+    two-sided signed-rank p-value over the runs whose ratio changed."""
+
+    n: int
+    first: float
+    second: float
+    shorter: int
+    longer: int
+    p_value: float
+
+
+def paired_ratio(pairs: Iterable[tuple[float, float]]) -> PairedRatio:
+    """Wilcoxon's signed-rank test of (first arm's, second arm's) path ratios of runs both arms
+    reached (medians NaN and p = 1 without runs; p = 1 when no ratio changed)."""
+    a = np.asarray(list(pairs), dtype=float).reshape(-1, 2)
+    d = a[:, 1] - a[:, 0]
+    changed = d != 0.0
+    p = float(_st.wilcoxon(a[changed, 0], a[changed, 1]).pvalue) if changed.any() else 1.0
+    med = (float(np.median(a[:, 0])), float(np.median(a[:, 1]))) if len(a) else (math.nan, math.nan)
+    return PairedRatio(len(a), *med, int(np.sum(d < 0.0)), int(np.sum(d > 0.0)), p)
 
 
 def success_rate(flags: Iterable[bool], confidence: float = 0.95) -> tuple[float, float, float]:

@@ -1,23 +1,31 @@
 """geomagnav.experiments.paired: both arms on the same runs, unloadable missions left out of both."""
 
-from geomagnav.experiments.paired import PairedResults, fly_paired, paired_rows, seed_rows
+from geomagnav.experiments.paired import HEADER, PairedResults, fly_paired, paired_rows, seed_rows
 
 
-def test_rows_count_the_discordant_runs():
-    runs = [(True, True)] * 6 + [(True, False)] * 3 + [(False, True)]
+def _runs(*flags):
+    return [((a, 1.0), (b, 1.0)) for a, b in flags]
+
+
+def test_rows_count_the_discordant_runs_and_compare_the_paths_of_runs_reached_in_both():
+    both = [((True, 1.0 + 0.1 * i), (True, 1.0 + 0.1 * i - 0.05 * (i < 5))) for i in range(6)]
+    runs = both + [((True, 1.0), (False, 9.0))] * 3 + [((False, 9.0), (True, 1.0))]
     (row,) = paired_rows("all", {("broyden", "with anomalies"): runs})
-    assert row == "| all | broyden | with anomalies | 9/10 (90.0%) | 7/10 (70.0%) | 3 | 1 | 0.62 |"
+    assert row.startswith("| all | broyden | with anomalies | 9/10 (90.0%) | 7/10 (70.0%) | 3 | 1 | 0.62 | ")
+    assert row.endswith(" | 1.250 → 1.200 (6) | 5, 0 | 0.062 |")  # all 5 shorter: 2 · 2⁻⁵
+    assert HEADER.splitlines()[0].count("|") == row.count("|")
 
 
 def test_pooled_joins_the_seeds_runs():
-    res = PairedResults({0: {("m", "k"): [(True, False)]}, 1: {("m", "k"): [(False, False)], ("m", "j"): [(True, True)]}})
-    assert res.pooled() == {("m", "k"): [(True, False), (False, False)], ("m", "j"): [(True, True)]}
+    res = PairedResults({0: {("m", "k"): _runs((True, False))},
+                         1: {("m", "k"): _runs((False, False)), ("m", "j"): _runs((True, True))}})
+    assert res.pooled() == {("m", "k"): _runs((True, False), (False, False)), ("m", "j"): _runs((True, True))}
 
 
 def test_seed_rows_give_each_seed_then_the_pool_only_with_several_seeds():
-    one = PairedResults({7: {("m", "k"): [(True, False)]}})
+    one = PairedResults({7: {("m", "k"): _runs((True, False))}})
     assert [r.split(" | ")[0] for r in seed_rows(one)] == ["| 7"]
-    two = PairedResults({7: {("m", "k"): [(True, False)]}, 9: {("m", "k"): [(True, True)]}})
+    two = PairedResults({7: {("m", "k"): _runs((True, False))}, 9: {("m", "k"): _runs((True, True))}})
     assert [r.split(" | ")[0] for r in seed_rows(two)] == ["| 7", "| 9", "| all"]
     assert seed_rows(two)[-1] == paired_rows("all", two.pooled())[0]
 

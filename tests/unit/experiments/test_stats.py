@@ -7,7 +7,7 @@ import pytest
 from scipy import stats as st
 
 from geomagnav.core.errors import InputError
-from geomagnav.experiments.stats import as_float, paired_success, relative_change, success_rate, summarize
+from geomagnav.experiments.stats import as_float, paired_ratio, paired_success, relative_change, success_rate, summarize
 
 
 def test_summarize_matches_scipy_t_interval():
@@ -36,3 +36,13 @@ def test_paired_success_is_mcnemars_exact_test():
     assert paired_success([(b, a) for a, b in pairs]).p_value == pytest.approx(r.p_value)
     assert paired_success([(True, True), (False, False)]).p_value == 1.0  # no discordant run
     assert paired_success([]).n == 0
+
+
+def test_paired_ratio_is_wilcoxons_signed_rank_test_over_the_runs_that_changed():
+    pairs = [(1.2, 1.1), (1.5, 1.3), (1.0, 1.0), (2.0, 1.4), (1.1, 1.15)]
+    r = paired_ratio(pairs)
+    assert (r.n, r.first, r.second, r.shorter, r.longer) == (5, 1.2, 1.15, 3, 1)
+    assert r.p_value == pytest.approx(0.25)  # exact: rank sum 1 of the one longer run, 2·2/16
+    assert paired_ratio([(1.0, 1.0)]).p_value == 1.0
+    empty = paired_ratio([])
+    assert empty.n == 0 and math.isnan(empty.first) and empty.p_value == 1.0
