@@ -23,7 +23,7 @@ import time
 import tomllib
 from typing import Any
 
-from geomagnav.experiments.paired import HEADER, fly_paired, paired_rows, seed_rows
+from geomagnav.experiments.paired import fly_paired, header, paired_rows, seed_rows
 
 
 def overrides(items: list[str]) -> dict[str, Any]:
@@ -60,10 +60,10 @@ def main() -> None:
     print(f"world seeds {a.seeds}: {sum(res.flown.values())} mission files flown, {sum(res.left_out.values())} "
           f"left out (an arm cannot load them); {a.repeats} run seeds each; {time.perf_counter() - t0:.0f} s")
     print(f"first arm {first or 'as written'}, second {second}")
-    print(HEADER.format("seed"))
+    print(header("seed"))
     print("\n".join(seed_rows(res)))
     if a.by_region:
-        print(HEADER.format("region (seeds pooled)"))
+        print(header("region (seeds pooled)"))
         for region, pairs in res.by_region.items():
             print("\n".join(paired_rows(region, pairs)))
 

@@ -7,7 +7,8 @@ each world mission of each of ``--seeds`` with another field, and its control, i
 run seed (`geomagnav.experiments.paired.fly_paired`): on its own field, and on the training field
 (``[field] model = "wmm2020"``, ``mission.epoch = 2021.0``). A mission whose storms are dated in
 decimal years cannot move to another epoch and is left out of both arms (counted). Each row
-gives the runs reached in each arm, those reached in one arm only, and McNemar's exact p-value;
+gives the runs reached in each arm, those reached in one arm only, and McNemar's exact p-value,
+then the path ratios of the runs both arms reached (`geomagnav.experiments.paired.paired_rows`);
 with several seeds, a last block pools them.
 
 Run:  .venv/bin/python benchmarks/bench_truth_field.py [--seeds 0,1000,2000,3000] [--missions 100]
@@ -20,7 +21,7 @@ import argparse
 import os
 import time
 
-from geomagnav.experiments.paired import fly_paired, seed_rows
+from geomagnav.experiments.paired import fly_paired, header, seed_rows
 from geomagnav.experiments.robustness import TRAINING_FIELD
 
 SWAP = {"field.model": TRAINING_FIELD[0], "mission.epoch": TRAINING_FIELD[1]}
@@ -41,8 +42,7 @@ def main() -> None:
     print(f"world seeds {a.seeds}: {sum(res.flown.values())} mission files with another truth field flown, "
           f"{sum(res.left_out.values())} left out (storms dated by the epoch); {a.repeats} run seeds each; "
           f"{time.perf_counter() - t0:.0f} s")
-    print("| seed | method | missions | own field | training field | own field only | training field only "
-          "| McNemar p |\n|---|---|---|---|---|---|---|---|")
+    print(header("seed", "own field", "training field"))
     print("\n".join(seed_rows(res)))
 
 

@@ -28,7 +28,7 @@ from geomagnav.core.workers import process_pool
 from geomagnav.experiments.robustness import REPEAT_SEED_STRIDE, mission_region, write_missions
 from geomagnav.experiments.stats import paired_ratio, paired_success
 
-__all__ = ["HEADER", "PairedResults", "fly_paired", "paired_rows", "seed_rows"]
+__all__ = ["PairedResults", "fly_paired", "header", "paired_rows", "seed_rows"]
 
 Run = tuple[bool, float]  # (reached, km flown / straight km)
 Pairs = dict[tuple[str, str], list[tuple[Run, Run]]]  # (method, kind) → [(first, second)] per run
@@ -108,13 +108,15 @@ def fly_paired(seeds: Sequence[int], missions: int, repeats: int, methods: Seque
     return results
 
 
-HEADER = ("| {} | method | missions | first | second | first only | second only | McNemar p "
-          "| km / straight, both reached: first → second | shorter, longer | Wilcoxon p |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|")
+def header(label: str, first: str = "first", second: str = "second") -> str:
+    """The Markdown header of `paired_rows`, its first column ``label``, the arms named."""
+    return (f"| {label} | method | missions | {first} | {second} | {first} only | {second} only | McNemar p "
+            f"| km / straight, both reached: {first} → {second} | shorter, longer | Wilcoxon p |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|")
 
 
 def paired_rows(label: str, pairs: Pairs) -> list[str]:
-    """Markdown rows (`HEADER`): label, method, kind, reached in each arm, in one arm only,
+    """Markdown rows (`header`): label, method, kind, reached in each arm, in one arm only,
     McNemar's p; over the runs reached in both, the median path ratios, the runs the second arm
     flew shorter and longer, Wilcoxon's p."""
     out = []

@@ -1,6 +1,6 @@
 """geomagnav.experiments.paired: both arms on the same runs, unloadable missions left out of both."""
 
-from geomagnav.experiments.paired import HEADER, PairedResults, fly_paired, paired_rows, seed_rows
+from geomagnav.experiments.paired import PairedResults, fly_paired, header, paired_rows, seed_rows
 
 
 def _runs(*flags):
@@ -13,7 +13,8 @@ def test_rows_count_the_discordant_runs_and_compare_the_paths_of_runs_reached_in
     (row,) = paired_rows("all", {("broyden", "with anomalies"): runs})
     assert row.startswith("| all | broyden | with anomalies | 9/10 (90.0%) | 7/10 (70.0%) | 3 | 1 | 0.62 | ")
     assert row.endswith(" | 1.250 → 1.200 (6) | 5, 0 | 0.062 |")  # all 5 shorter: 2 · 2⁻⁵
-    assert HEADER.splitlines()[0].count("|") == row.count("|")
+    assert header("all").splitlines()[0].count("|") == row.count("|")
+    assert header("seed", "own field", "training field").startswith("| seed | method | missions | own field | training field | own field only |")
 
 
 def test_pooled_joins_the_seeds_runs():
