@@ -7,8 +7,8 @@ with TOML values, ``--set methods.broyden.damping=0.1`` (repeat the option for m
 Each row gives the runs reached in each arm, those reached in one arm only, and McNemar's exact
 p-value, then, over the runs both arms reached, the median km over the straight line in each, how
 many runs the second arm flew shorter and longer, and Wilcoxon's signed-rank p-value; with
-several seeds, a last block pools them. ``--by-region`` adds a block per ocean
-region, every seed pooled.
+several seeds, a last block pools them. ``--by-region`` adds a block per ocean region, every
+seed pooled.
 
 Run:  .venv/bin/python benchmarks/bench_paired.py --set KEY=VALUE [--base KEY=VALUE]
       [--seeds 0,1000] [--missions 100] [--repeats 5] [--methods broyden] [--workers 2] [--by-region]
