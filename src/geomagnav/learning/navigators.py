@@ -176,7 +176,9 @@ class LearnedParams(NavigatorParams):
         True, description="Hold the last move's heading while the leg has had no regular step "
                           "(it started inside an anomaly: J, Δ and the destination track are the "
                           "anomaly's, so neither θ' nor the network has anything to steer by); "
-                          "only models with region-free inputs keep the track.")
+                          "only with restore_across = \"both\", whose re-probe of θ' ends the hold "
+                          "once the field along the track is regular, and only for models with "
+                          "region-free inputs, which keep the track.")
     approach: Literal["straight", "bend"] = Field(
         "straight",
         description="\"straight\": steer the fused heading to the end; \"bend\": from 3x to go "
@@ -211,6 +213,7 @@ class _Learned(Navigator):
         if self.error_model is not None and p.one_sided is not None:
             self.error_model = replace(self.error_model, one_sided=p.one_sided)
         self.estimator: GradientHeadingEstimator | None = None
+        self.holds = p.hold_until_regular and p.restore_across == "both"  # without the re-probe a hold never ends
         self.cal_window = p.calibration_window or meta.config.calibration_window or self.T
         survey = meta.config.data
         self.probes = p.probes or survey.probes
@@ -275,9 +278,11 @@ class _Learned(Navigator):
     def step(self, observation: Observation) -> Command:
         command = self._fused(observation)
         f = self.features
-        if (self.params.hold_until_regular and f.estimator is not None and f.track.estimate is None
+        if (self.holds and f.estimator is not None and f.track.estimate is None
                 and not f.regular and not self.estimator.probing and math.isfinite(observation.last_heading_deg)):
-            return Command(observation.last_heading_deg, diagnostics={**command.diagnostics, "hold": 1.0})
+            # the features' estimator probing again (θ''s, with other settings, may not): its probe turn
+            theta = f.estimator.theta if f.estimator.probing else observation.last_heading_deg
+            return Command(theta, diagnostics={**command.diagnostics, "hold": 1.0})
         return command
 
     def _fused(self, observation: Observation) -> Command:

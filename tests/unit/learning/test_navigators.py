@@ -230,4 +230,8 @@ def test_a_leg_that_starts_inside_an_anomaly_holds_its_course_until_the_field_is
     np.testing.assert_allclose(held["heading_cmd"][k], held["heading_cmd"][1])  # the last probe's heading
     free = _run("attention-dr", path, hold_until_regular=False).trajectory
     assert "diag_hold" not in free and not np.allclose(free["heading_cmd"][k], free["heading_cmd"][1])
+    for restore in ("off", "features"):  # θ' never probes again, so a hold would never end: none
+        assert "diag_hold" not in _run("attention-dr", path, restore_across=restore).trajectory
+    other = _run("attention-dr", path, gradient_damping=1.0)  # θ''s J is not the features' J: the hold turns to probe
+    assert other.reached and np.nansum(other.trajectory["diag_hold"]) < 30
     assert "diag_hold" not in _run("attention-dr").trajectory  # a main field is regular from the start
