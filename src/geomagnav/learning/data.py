@@ -143,7 +143,7 @@ class FeatureBuilder:
         self.estimator = None
         if {"delta", "anchor", "grad"} & set(self.groups):
             self.estimator = GradientHeadingEstimator(destination.components, 2, 20.0, "broyden", damping=0.25,
-                                                      restore_across=restore_across)
+                                                      restore_across=restore_across, judge_innovations=True)
             self.estimator.reset(destination)
             self.track = DestinationTrack()
         self.innovation_gate = innovation_gate

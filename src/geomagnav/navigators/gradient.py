@@ -113,7 +113,8 @@ class JacobianEstimator:
     first 10 moves update at η and all enter the scale; `InnovationGate`), and η_q otherwise:
     noise-like innovations (and a single outlying reading) are averaged over about 1/η_q moves,
     while a turn or a change of the field (an anomaly) still moves J at η. ``loud`` is the gate's
-    verdict on the last reading's innovation (None without a rank-one update), with or without η_q.
+    verdict on the last reading's innovation (None without a rank-one update), kept where η_q is
+    set or ``judge_innovations`` asks for it (None otherwise: the gate then costs nothing).
 
     Readings with a NaN component are skipped: the next finite reading is differenced against
     the last finite one, over the longer dead-reckoned displacement.
@@ -121,7 +122,7 @@ class JacobianEstimator:
 
     def __init__(self, components: tuple[str, ...], window: int = 2, min_angle_deg: float = 20.0,
                  update: str = "secant", damping: float = 1.0, quiet_damping: float | None = None,
-                 gate: float = 3.0, scale_window: int = 40):
+                 gate: float = 3.0, scale_window: int = 40, judge_innovations: bool = False):
         if update not in UPDATES:
             raise ValueError(f"unknown Jacobian update {update!r}; choose one of {list(UPDATES)}")
         self.components = tuple(components)
@@ -131,6 +132,7 @@ class JacobianEstimator:
         self.quiet_damping = None if quiet_damping is None else float(quiet_damping)
         self.gate = float(gate)
         self.scale_window = int(scale_window)
+        self.judge_innovations = judge_innovations or self.quiet_damping is not None
         self._span_ratio = math.tan(math.radians(min_angle_deg) / 2.0) ** 2
         self._angular = np.array([c in _ANGULAR for c in self.components])
         self.reset()
@@ -142,7 +144,7 @@ class JacobianEstimator:
         self.moves: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=self.window)
         self.last_s: np.ndarray | None = None
         self.last_p: np.ndarray | None = None
-        self.innovation_gate = InnovationGate(self.gate, self.scale_window)
+        self.innovation_gate = InnovationGate(self.gate, self.scale_window) if self.judge_innovations else None
         self.loud: bool | None = None
 
     def _diff(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -187,7 +189,8 @@ class JacobianEstimator:
             self.J = np.linalg.solve(dP.T @ dP, dP.T @ dS).T  # eq 6, least squares over moves
         else:
             nu = ds - self.J @ dp
-            self.loud = self.innovation_gate(nu)
+            if self.innovation_gate is not None:
+                self.loud = self.innovation_gate(nu)
             eta = self.quiet_damping if self.quiet_damping is not None and self.loud is False else self.damping
             self.J = self.J + eta * np.outer(nu, dp) / (dp @ dp)  # rank-one
         return True
@@ -234,7 +237,7 @@ class GradientHeadingEstimator:
     Parameters
     ----------
     components : elements of S (default D, I as in eq 5).
-    window, min_angle_deg, update, damping, quiet_damping : see `JacobianEstimator`.
+    window, min_angle_deg, update, damping, quiet_damping, judge_innovations : see `JacobianEstimator`.
     probe_headings : the probe moves, degrees.
     keep_jacobian : keep J from the previous leg (skipping the probes) instead of re-probing.
     restore_across : after each eq 7 solve, pass J through a fresh-per-leg `AcrossRestorer`.
@@ -242,8 +245,10 @@ class GradientHeadingEstimator:
 
     def __init__(self, components=("D", "I"), window: int = 2, min_angle_deg: float = 20.0,
                  update: str = "secant", probe_headings=PROBE_HEADINGS, keep_jacobian: bool = False,
-                 damping: float = 1.0, quiet_damping: float | None = None, restore_across: bool = False):
-        self.jac = JacobianEstimator(components, window, min_angle_deg, update, damping, quiet_damping)
+                 damping: float = 1.0, quiet_damping: float | None = None, restore_across: bool = False,
+                 judge_innovations: bool = False):
+        self.jac = JacobianEstimator(components, window, min_angle_deg, update, damping, quiet_damping,
+                                     judge_innovations=judge_innovations)
         self.restore_across = restore_across
         self.restorer: AcrossRestorer | None = None
         self.components = self.jac.components

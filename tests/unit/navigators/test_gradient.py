@@ -110,7 +110,8 @@ def test_innovation_gate_tells_a_bending_field_from_noise_and_from_one_outlying_
 
 
 def test_the_estimator_reports_the_gates_verdict_on_each_reading(plane):
-    jac = JacobianEstimator(("D", "I"), update="broyden", damping=0.25)
+    assert JacobianEstimator(("D", "I"), update="broyden", damping=0.25).innovation_gate is None  # no one asks
+    jac = JacobianEstimator(("D", "I"), update="broyden", damping=0.25, judge_innovations=True)
     rng = np.random.default_rng(1)
     for k in range(30):
         p = np.array([5000.0 * min(k, 1), 5000.0 * max(k - 1, 0)])
