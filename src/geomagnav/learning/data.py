@@ -154,6 +154,13 @@ class FeatureBuilder:
     def n_features(self) -> int:
         return 2 * len(self.groups)
 
+    @property
+    def unanchored(self) -> bool:
+        """Whether the leg has had no regular step yet while the field reads irregular: the
+        destination track holds no P̂, so Δ and the anchor are the field's as measured (False
+        without a track)."""
+        return self.estimator is not None and self.track.estimate is None and not self.regular
+
     def _displacements(self, obs: Observation) -> dict[str, tuple[float, float]]:
         self.estimator.update(obs)
         if self.estimator.delta is None:

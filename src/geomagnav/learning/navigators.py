@@ -278,8 +278,7 @@ class _Learned(Navigator):
     def step(self, observation: Observation) -> Command:
         command = self._fused(observation)
         f = self.features
-        if (self.holds and f.estimator is not None and f.track.estimate is None
-                and not f.regular and not self.estimator.probing and math.isfinite(observation.last_heading_deg)):
+        if self.holds and f.unanchored and not self.estimator.probing and math.isfinite(observation.last_heading_deg):
             # the features' estimator probing again (θ''s, with other settings, may not): its probe turn
             theta = f.estimator.theta if f.estimator.probing else observation.last_heading_deg
             return Command(theta, diagnostics={**command.diagnostics, "hold": 1.0})
