@@ -518,12 +518,12 @@ def plot_world(path: Path, results: dict[str, list[dict[str, Any]]], docs: Seque
     panels = []
     for labels, order in ((regions, [*WORLD_REGIONS, "all", WITH_ANOMALIES]),
                           (groups, ["training field", "other model/epoch"])):
-        order = [g for g in order if g == "all" or g in labels or (g == WITH_ANOMALIES and any(made_up))]
+        counts = {g: sum(_in_row(g, x, m) for x, m in zip(labels, made_up)) for g in order}
+        order = [g for g in order if counts[g] or g == "all"]
         grid = np.array([[100 * success_rate(r["reached"] for i, r in enumerate(results[m])
                                              if _in_row(g, labels[i], made_up[i]))[0] for m in methods]
                          for g in order])
-        counts = [sum(_in_row(g, x, m) for x, m in zip(labels, made_up)) for g in order]
-        panels.append((grid, [f"{g} ({n})" for g, n in zip(order, counts)]))
+        panels.append((grid, [f"{g} ({counts[g]})" for g in order]))
     with plt.rc_context({**F.STYLE, "axes.grid": False}):
         fig, axes = plt.subplots(2, 1, figsize=(1.1 * len(methods) + 3, 6.8), layout="constrained",
                                  gridspec_kw={"height_ratios": [len(panels[0][1]), len(panels[1][1])]})
