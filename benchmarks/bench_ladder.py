@@ -81,7 +81,8 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
     step = {**printed, "prediction": "step"}
     one_sided = {**step, "one_sided": True}
     broyden = {**one_sided, **BROYDEN, "model": dirs["broyden"]}
-    off = {"restore_across": "off", "hold_until_regular": False, "track_innovation_gate": False}
+    off = {"restore_across": "off", "hold_until_regular": False, "track_innovation_gate": False,  # in flight, in
+           "track_weighting": "constant", "track_rewind": 0}  # the order the last rungs add them
     learned = {k: v for k, v in broyden.items() if k != "model"} | {"trust_gate": False, "warmup_steps": 0} | off
     return [
         ("as printed (eq 18-22 inputs, heading target, (D, I) secant θ', window prediction, eq 34 two-sided)",
@@ -99,12 +100,14 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
         ("+ the probes 30° either side of the magnetic meridian, in the survey and in flight", "attention-dr",
          {"warmup_steps": 0, **off}),
         ("+ θ' steers while the window holds fewer than 5 records", "attention-dr", off),
-        ("+ a stale anomaly gradient across the track taken back, or probed again where the leg started in an "
-         "anomaly (in flight)", "attention-dr", {"hold_until_regular": False, "track_innovation_gate": False}),
-        ("+ the course held while the leg has had no regular step (in flight)", "attention-dr",
-         {"track_innovation_gate": False}),
-        ("+ no Δ into the destination track where the innovation is loud (in flight) = attention-dr", "attention-dr", {}),
-    ]
+    ] + [(label, "attention-dr", dict(list(off.items())[i + 1:])) for i, label in enumerate((
+        "+ a stale anomaly gradient across the track taken back, or probed again where the leg started in an "
+        "anomaly (in flight)",
+        "+ the course held while the leg has had no regular step (in flight)",
+        "+ no Δ into the destination track where the innovation is loud (in flight)",
+        "+ the destination track weighs each implied destination by its distance (in flight)",
+        "+ the track's moves at the last 3 regular steps undone where the field turns irregular (in flight) "
+        "= attention-dr"))]
 
 
 def _fly(job):

@@ -57,38 +57,71 @@ class DestinationTrack:
     """A robust running estimate P̂ of the destination's position in the vehicle's DR frame, km.
 
     Each step gives an implied destination P_k = p_k + Δ_k (DR position plus eq 7's step). Where
-    the field is regular the P_k agree up to noise and the slow drift of the linear model; in an
-    anomaly they scatter. P̂ starts at the first P_k and moves towards each P_k that lies within
-    ``gate`` · |P̂ - p_k| (+ ``floor_km``) of it, by ``weight``; a P_k outside is ignored, so P̂
-    holds (the vehicle dead-reckons) through an anomaly. When the last ``agree`` implied
-    destinations all lie within that tolerance of their own mean but not of P̂ (the start was in an
-    anomaly, or the field has settled elsewhere), P̂ is reset to their mean.
+    the field is regular the P_k agree up to noise and the linearisation error of eq 7, which
+    grows with the distance |Δ_k|; in an anomaly they scatter. P̂ starts at the first P_k and
+    moves towards each P_k that lies within ``gate`` · |P̂ - p_k| (+ ``floor_km``) of it; a P_k
+    outside is ignored, so P̂ holds (the vehicle dead-reckons) through an anomaly. When the last
+    ``agree`` implied destinations all lie within that tolerance of their own mean but not of P̂
+    (the start was in an anomaly, or the field has settled elsewhere), P̂ is reset to their mean.
+
+    How far P̂ moves. With ``spread`` unset (the survey's rule, on which the networks were
+    trained), by ``weight``. With ``spread`` set, by the gain of a fading-memory inverse-variance
+    fusion, each P_k of variance σ_k² = (spread·|Δ_k| + spread_floor_km)² and P̂ of variance v:
+
+        v⁻ = v / (1 - weight),   K = v⁻ / (v⁻ + σ_k²),   P̂ ← P̂ + K (P_k - P̂),   v ← (1 - K) v⁻
+
+    (at a constant σ_k, K tends to ``weight``; a nearer P_k, more accurate, weighs more), and the
+    tolerance also admits ``sigmas`` · √v⁻ of P̂'s own uncertainty, so that P_k near the end can
+    correct a P̂ formed far away. ``rewind``: where the field turns irregular, the moves of P̂ at
+    the last ``rewind`` regular steps before it are undone (an anomaly's field bends before its
+    gradient exceeds the bound, and those steps' P_k lean towards it); 0: none.
     """
 
-    def __init__(self, weight: float = 0.2, gate: float = 0.5, floor_km: float = 5.0, agree: int = 5):
+    def __init__(self, weight: float = 0.2, gate: float = 0.5, floor_km: float = 5.0, agree: int = 5,
+                 spread: float | None = None, spread_floor_km: float = 2.0, sigmas: float = 3.0, rewind: int = 0):
         self.weight, self.gate, self.floor_km = float(weight), float(gate), float(floor_km)
+        self.spread, self.spread_floor_km, self.sigmas = spread, float(spread_floor_km), float(sigmas)
         self.recent: deque = deque(maxlen=int(agree))
+        self.before: deque = deque(maxlen=int(rewind))  # (P̂, v) before each of the last regular steps
         self.estimate: np.ndarray | None = None
+        self.variance = math.nan  # v, km² (with spread)
         self.held = 0
         self.accepted = False  # whether the last step's implied destination agreed with P̂
 
+    def _variance(self, distance_km: float) -> float:
+        return (self.spread * distance_km + self.spread_floor_km) ** 2 if self.spread is not None else math.nan
+
     def update(self, p_km, delta_km, regular: bool = True) -> np.ndarray:
         """Add the step's DR position and Δ (north, east) km; returns P̂. A step whose field is
-        not ``regular`` (its gradient exceeds the main field's) leaves P̂ where it is."""
-        p = np.asarray(p_km, float)
+        not ``regular`` (its gradient exceeds the main field's) leaves P̂ where it is, after the
+        rewind."""
+        p, delta = np.asarray(p_km, float), np.asarray(delta_km, float)
         self.accepted = False
         if not regular:
             self.recent.clear()
             self.held += 1
-            return p + np.asarray(delta_km, float) if self.estimate is None else self.estimate
-        implied = p + np.asarray(delta_km, float)
+            kept = [b for b in self.before if b[0] is not None]
+            if kept:
+                self.estimate, self.variance = kept[0]
+            self.before.clear()
+            return p + delta if self.estimate is None else self.estimate
+        if self.before.maxlen:
+            self.before.append((self.estimate, self.variance))
+        implied = p + delta
         self.recent.append(implied)
         if self.estimate is None:
-            self.estimate, self.accepted = implied, True
+            self.estimate, self.accepted, self.variance = implied, True, self._variance(float(np.hypot(*delta)))
             return self.estimate
+        prior = self.variance / (1.0 - self.weight)
         tol = self.gate * float(np.hypot(*(self.estimate - p))) + self.floor_km
+        if self.spread is not None:
+            tol += self.sigmas * math.sqrt(prior)
         if float(np.hypot(*(implied - self.estimate))) <= tol:
-            self.estimate = self.estimate + self.weight * (implied - self.estimate)
+            gain = self.weight
+            if self.spread is not None:
+                gain = prior / (prior + self._variance(float(np.hypot(*delta))))
+                self.variance = (1.0 - gain) * prior
+            self.estimate = self.estimate + gain * (implied - self.estimate)
             self.held, self.accepted = 0, True
             return self.estimate
         self.held += 1
@@ -98,6 +131,7 @@ class DestinationTrack:
             tol_new = self.gate * float(np.hypot(*(mean - p))) + self.floor_km
             if float(np.max(np.hypot(*(pts - mean).T))) <= tol_new:
                 self.estimate, self.held, self.accepted = mean, 0, True
+                self.variance = self._variance(float(np.hypot(*(mean - p))))
         return self.estimate
 
 
@@ -121,11 +155,13 @@ class FeatureBuilder:
     ``restore_across``: the estimator's (`GradientHeadingEstimator`'s ``restore_across``);
     ``innovation_gate``: the track also ignores Δ_k where the estimator's innovation is loud
     (`JacobianEstimator.loud`: a field that bends, as an anomaly's does before its gradient
-    exceeds the bound). Both are off in the survey, so the training data do not depend on them.
+    exceeds the bound); ``track_spread``, ``track_rewind``: the track's ``spread`` and ``rewind``
+    (`DestinationTrack`). All are off in the survey, so the training data do not depend on them.
     """
 
     def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I"),
-                 restore_across: bool = False, innovation_gate: bool = False):
+                 restore_across: bool = False, innovation_gate: bool = False, track_spread: float | None = None,
+                 track_rewind: int = 0):
         unknown = [g for g in groups if g not in FEATURE_GROUPS]
         if unknown:
             raise ValueError(f"unknown feature groups {unknown}")
@@ -145,7 +181,7 @@ class FeatureBuilder:
             self.estimator = GradientHeadingEstimator(destination.components, 2, 20.0, "broyden", damping=0.25,
                                                       restore_across=restore_across, judge_innovations=True)
             self.estimator.reset(destination)
-            self.track = DestinationTrack()
+            self.track = DestinationTrack(spread=track_spread, rewind=track_rewind)
         self.innovation_gate = innovation_gate
         self.regular = True  # the last gradient was a main field's (`REGULAR_GRADIENT_NT_KM`)
         self.trusted = True  # ... and its Δ agreed with the destination track

@@ -172,6 +172,21 @@ class LearnedParams(NavigatorParams):
                           "the same side two moves in a row (`geomagnav.navigators.gradient."
                           "InnovationGate`): a field that bends, as an anomaly's does before its "
                           "gradient exceeds the main field's bound; the survey never does it.")
+    track_weighting: Literal["constant", "distance"] = Field(
+        "distance",
+        description="\"distance\": the destination track weighs each implied destination "
+                    "p_k + Δ_k by its inverse variance, its spread track_spread·|Δ_k| + 2 km (eq "
+                    "7's linearisation errs more far from the destination), and also admits one "
+                    "within 3 of P̂'s own spreads (`geomagnav.learning.data.DestinationTrack`); "
+                    "\"constant\": a weight of 0.2, the survey's rule.")
+    track_spread: float = Field(
+        0.1, gt=0, le=1, description="The spread of an implied destination per km of |Δ_k| "
+                                     "(track_weighting = \"distance\").")
+    track_rewind: int = Field(
+        3, ge=0,
+        description="Where the field turns irregular, undo the destination track's moves at "
+                    "the last this many regular steps before it (an anomaly's field bends "
+                    "before its gradient exceeds the main field's bound); 0: none, as in the survey.")
     hold_until_regular: bool = Field(
         True, description="Hold the last move's heading while the leg has had no regular step "
                           "(it started inside an anomaly: J, Δ and the destination track are the "
@@ -239,7 +254,8 @@ class _Learned(Navigator):
         self.bend = _Bend(destination, self.params) if self.params.approach == "bend" else None
         self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature,
                                        restore_across=p.restore_across != "off",
-                                       innovation_gate=p.track_innovation_gate)
+                                       innovation_gate=p.track_innovation_gate, track_rewind=p.track_rewind,
+                                       track_spread=p.track_spread if p.track_weighting == "distance" else None)
         self.x0 = self.features(first_observation)
         self.xs: deque = deque(maxlen=self.T)
         self.ys: deque = deque(maxlen=self.T)
@@ -389,8 +405,8 @@ class PaperParams(LearnedParams):
     """``[methods.attention-dr-paper]``: `LearnedParams` with the printed method's defaults:
     Algorithm 1's probes θ1 = 0, θ2 = 90, θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction
     every T steps (eq 19's windows), eq 34 from the first prediction, J as measured (no
-    `AcrossRestorer`), no course held and no innovation gate, the model ``model-paper``
-    (eq 18-22 inputs, heading target; eq 34 two-sided from its sidecar)."""
+    `AcrossRestorer`), no course held, no innovation gate, the survey's destination track, the
+    model ``model-paper`` (eq 18-22 inputs, heading target; eq 34 two-sided from its sidecar)."""
 
     prediction: Literal["step", "window"] = Field(
         "window", description=LearnedParams.model_fields["prediction"].description)
@@ -410,6 +426,10 @@ class PaperParams(LearnedParams):
         False, description=LearnedParams.model_fields["track_innovation_gate"].description)
     hold_until_regular: bool = Field(
         False, description=LearnedParams.model_fields["hold_until_regular"].description)
+    track_weighting: Literal["constant", "distance"] = Field(
+        "constant", description=LearnedParams.model_fields["track_weighting"].description)
+    track_rewind: int = Field(
+        0, ge=0, description=LearnedParams.model_fields["track_rewind"].description)
 
 
 class AttentionDRPaper(_Learned):

@@ -297,3 +297,35 @@ def test_the_innovation_gate_keeps_a_bending_fields_delta_out_of_the_destination
     assert all(regular for regular, _, _ in out[True])  # the bend stays below the main field's bound
     assert not any(loud is True and trusted for _, trusted, loud in out[True])  # a loud step is never accepted
     assert any(loud is True and trusted for _, trusted, loud in out[False])  # without the gate, some are
+
+
+def test_distance_weighted_track_trusts_a_near_implied_destination_more_than_a_far_one():
+    dest = np.array([0.0, 0.0])
+    far = DestinationTrack(spread=0.1)
+    far.update((300.0, 0.0), dest - (300.0, 0.0) + (0.0, 30.0))  # formed 300 km out, 30 km off
+    near = far.update((20.0, 0.0), dest - (20.0, 0.0))  # 20 km out, exact; outside 0.5·20 + 5 km of P̂
+    assert far.accepted and np.hypot(*(near - dest)) < 3.0
+    # at a constant distance the gain tends to the constant rule's weight
+    track = DestinationTrack(spread=0.1)
+    gains = []
+    for k in range(40):
+        before = track.estimate
+        est = track.update((0.0, 0.0), (100.0, 10.0 * (-1) ** k))
+        if before is not None:
+            gains.append(np.hypot(*(est - before)) / np.hypot(*((100.0, 10.0 * (-1) ** k) - before)))
+    assert abs(gains[-1] - track.weight) < 1e-3 and gains[0] > gains[-1]
+
+
+def test_track_rewind_undoes_the_steps_before_the_field_turns_irregular():
+    dest = np.array([100.0, 0.0])
+    for rewind, expected in ((0, "bent"), (2, "straight")):
+        track = DestinationTrack(rewind=rewind)
+        for k in range(4):
+            track.update((k, 0.0), dest - (k, 0.0))
+        straight = track.estimate.copy()
+        for k in (4, 5):  # the field bends before its gradient exceeds the bound
+            track.update((k, 0.0), dest - (k, 0.0) + (0.0, 20.0))
+        bent = track.estimate.copy()
+        held = track.update((6.0, 0.0), (0.0, 300.0), regular=False)
+        np.testing.assert_allclose(held, straight if expected == "straight" else bent)
+        assert not np.allclose(bent, straight)
