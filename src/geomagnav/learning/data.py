@@ -66,7 +66,9 @@ class DestinationTrack:
 
     How far P̂ moves. With ``spread`` unset (the survey's rule, on which the networks were
     trained), by ``weight``. With ``spread`` set, by the gain of a fading-memory inverse-variance
-    fusion, each P_k of variance σ_k² = (spread·|Δ_k| + spread_floor_km)² and P̂ of variance v:
+    fusion, each P_k of spread σ_k = (spread·|Δ_k| + spread_floor_km) / (1 - ρ_k), ρ_k the share
+    of the signature error that Δ_k leaves unexplained (``unexplained``,
+    `GradientHeadingEstimator.unexplained`), and P̂ of variance v:
 
         v⁻ = v / (1 - weight),   K = v⁻ / (v⁻ + σ_k²),   P̂ ← P̂ + K (P_k - P̂),   v ← (1 - K) v⁻
 
@@ -85,17 +87,21 @@ class DestinationTrack:
         self.before: deque = deque(maxlen=int(rewind))  # (P̂, v) before each of the last regular steps
         self.estimate: np.ndarray | None = None
         self.variance = math.nan  # v, km² (with spread)
+        self._unexplained = 0.0  # ρ of the step being added
         self.held = 0
         self.accepted = False  # whether the last step's implied destination agreed with P̂
 
     def _variance(self, distance_km: float) -> float:
-        return (self.spread * distance_km + self.spread_floor_km) ** 2 if self.spread is not None else math.nan
+        if self.spread is None:
+            return math.nan
+        return ((self.spread * distance_km + self.spread_floor_km) / (1.0 - self._unexplained)) ** 2
 
-    def update(self, p_km, delta_km, regular: bool = True) -> np.ndarray:
-        """Add the step's DR position and Δ (north, east) km; returns P̂. A step whose field is
-        not ``regular`` (its gradient exceeds the main field's) leaves P̂ where it is, after the
-        rewind."""
+    def update(self, p_km, delta_km, regular: bool = True, unexplained: float = 0.0) -> np.ndarray:
+        """Add the step's DR position and Δ (north, east) km and the share ρ of the signature error
+        Δ leaves unexplained (NaN: 0); returns P̂. A step whose field is not ``regular`` (its
+        gradient exceeds the main field's) leaves P̂ where it is, after the rewind."""
         p, delta = np.asarray(p_km, float), np.asarray(delta_km, float)
+        self._unexplained = min(float(unexplained), 0.999) if math.isfinite(unexplained) else 0.0
         self.accepted = False
         if not regular:
             self.recent.clear()
@@ -205,7 +211,8 @@ class FeatureBuilder:
         delta = _capped_km(self.estimator.delta)
         self.regular = not g > REGULAR_GRADIENT_NT_KM
         p = (obs.dr_north_m / 1000.0, obs.dr_east_m / 1000.0)
-        est = self.track.update(p, delta, self.regular and not (self.innovation_gate and self.estimator.jac.loud))
+        est = self.track.update(p, delta, self.regular and not (self.innovation_gate and self.estimator.jac.loud),
+                                self.estimator.unexplained if self.track.spread is not None else 0.0)
         self.trusted = self.track.accepted
         anchor = _capped_km((1000.0 * (est[0] - p[0]), 1000.0 * (est[1] - p[1])))
         return {"delta": delta if self.trusted else anchor, "anchor": anchor,

@@ -175,8 +175,9 @@ class LearnedParams(NavigatorParams):
     track_weighting: Literal["constant", "distance"] = Field(
         "distance",
         description="\"distance\": the destination track weighs each implied destination "
-                    "p_k + Δ_k by its inverse variance, its spread track_spread·|Δ_k| + 2 km (eq "
-                    "7's linearisation errs more far from the destination), and also admits one "
+                    "p_k + Δ_k by its inverse variance, its spread (track_spread·|Δ_k| + 2 km) / "
+                    "(1 − ρ_k) (eq 7's linearisation errs more far from the destination; ρ_k the "
+                    "share of the signature error Δ_k leaves unexplained), and also admits one "
                     "within 3 of P̂'s own spreads (`geomagnav.learning.data.DestinationTrack`); "
                     "\"constant\": a weight of 0.2, the survey's rule.")
     track_spread: float = Field(

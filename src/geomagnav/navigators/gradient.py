@@ -314,6 +314,19 @@ class GradientHeadingEstimator:
         last = self._last_heading
         self.theta = (last + 90.0) % 360.0 if math.isfinite(last) else self.probe_headings[-1]
 
+    @property
+    def unexplained(self) -> float:
+        """ρ = |W(e + J·Δ)| / |W·e|: the share of the weighted signature error e that eq 7's step
+        Δ leaves unexplained (0: the linear model brings S to the destination's; near 1: Δ is
+        about zero where e is not, a minimum of the linearised objective). NaN before a Δ."""
+        if self.delta is None or self.jac.J is None:
+            return math.nan
+        b = self.jac._diff(self._current, self.target) * self.weights
+        norm = float(np.linalg.norm(b))
+        if norm == 0.0:
+            return 0.0
+        return float(np.linalg.norm(b + (self.jac.J * self.weights[:, None]) @ np.asarray(self.delta))) / norm
+
     def solve(self) -> float:
         """Eq 7 with the current J for the last reading: sets ``delta`` and returns θ' (deg);
         call it again after changing J."""

@@ -316,6 +316,15 @@ def test_distance_weighted_track_trusts_a_near_implied_destination_more_than_a_f
     assert abs(gains[-1] - track.weight) < 1e-3 and gains[0] > gains[-1]
 
 
+def test_distance_weighted_track_trusts_a_step_less_the_less_of_the_signature_error_it_explains():
+    moved = []
+    for unexplained in (0.0, 0.9, math.nan):
+        track = DestinationTrack(spread=0.1)
+        track.update((0.0, 0.0), (100.0, 0.0))
+        moved.append(track.update((0.0, 0.0), (100.0, 20.0), unexplained=unexplained)[1])
+    assert 0.0 < moved[1] < moved[0] and moved[2] == moved[0]  # NaN: no share known, as 0
+
+
 def test_track_rewind_undoes_the_steps_before_the_field_turns_irregular():
     dest = np.array([100.0, 0.0])
     for rewind, expected in ((0, "bent"), (2, "straight")):

@@ -34,6 +34,20 @@ def test_eq7_heading_is_quadrant_correct(bearing, plane):
     assert bearing_deg(dn, de) == pytest.approx(bearing, abs=1e-6)
 
 
+def test_unexplained_share_is_zero_where_eq7_matches_the_signature_and_one_at_a_minimum(plane):
+    est = GradientHeadingEstimator()
+    est.reset(plane.destination(-30000.0, 40000.0))
+    assert math.isnan(est.unexplained)  # no Δ during the probes
+    for k, (n, e) in enumerate([(0, 0), (5000, 0), (5000, 5000)]):
+        est.update(plane.obs(k, n, e, 0.0, 5000.0))
+    assert est.unexplained == pytest.approx(0.0, abs=1e-9)  # a linear field: Δ explains all of e
+    b = est.jac._diff(est._current, est.target) * est.weights
+    u = np.array([-b[1], b[0]]) / est.weights  # W·u ⟂ W·e: J's only column sees none of e
+    est.jac.J = np.outer(u, [1.0, 0.0]) * 1e-6
+    est.solve()
+    assert math.hypot(*est.delta) < 1e-12 and est.unexplained == pytest.approx(1.0)
+
+
 def test_collinear_moves_update_only_the_observed_direction(plane):
     jac = JacobianEstimator(("D", "I"), window=2, min_angle_deg=20.0)
     for n, e in [(0, 0), (5000, 0), (5000, 5000)]:
