@@ -105,7 +105,8 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
         "anomaly (in flight)",
         "+ the course held while the leg has had no regular step (in flight)",
         "+ no Δ into the destination track where the innovation is loud (in flight)",
-        "+ the destination track weighs each implied destination by its distance (in flight)",
+        "+ the destination track weighs each implied destination by its distance and by the share of the "
+        "signature error eq 7 explains (in flight)",
         "+ the track's moves at the last 3 regular steps undone where the field turns irregular (in flight) "
         "= attention-dr"))]
 
