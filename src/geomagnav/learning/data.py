@@ -87,21 +87,22 @@ class DestinationTrack:
         self.before: deque = deque(maxlen=int(rewind))  # (P̂, v) before each of the last regular steps
         self.estimate: np.ndarray | None = None
         self.variance = math.nan  # v, km² (with spread)
-        self._unexplained = 0.0  # ρ of the step being added
         self.held = 0
         self.accepted = False  # whether the last step's implied destination agreed with P̂
 
-    def _variance(self, distance_km: float) -> float:
+    def _variance(self, distance_km: float, rho: float) -> float:
+        """σ² of an implied destination ``distance_km`` out whose Δ leaves the share ``rho``
+        unexplained (NaN without ``spread``)."""
         if self.spread is None:
             return math.nan
-        return ((self.spread * distance_km + self.spread_floor_km) / (1.0 - self._unexplained)) ** 2
+        return ((self.spread * distance_km + self.spread_floor_km) / (1.0 - rho)) ** 2
 
     def update(self, p_km, delta_km, regular: bool = True, unexplained: float = 0.0) -> np.ndarray:
         """Add the step's DR position and Δ (north, east) km and the share ρ of the signature error
-        Δ leaves unexplained (NaN: 0); returns P̂. A step whose field is not ``regular`` (its
+        Δ leaves unexplained (NaN: 0; at most 0.999); returns P̂. A step whose field is not ``regular`` (its
         gradient exceeds the main field's) leaves P̂ where it is, after the rewind."""
         p, delta = np.asarray(p_km, float), np.asarray(delta_km, float)
-        self._unexplained = min(float(unexplained), 0.999) if math.isfinite(unexplained) else 0.0
+        rho = min(float(unexplained), 0.999) if math.isfinite(unexplained) else 0.0
         self.accepted = False
         if not regular:
             self.recent.clear()
@@ -116,7 +117,7 @@ class DestinationTrack:
         implied = p + delta
         self.recent.append(implied)
         if self.estimate is None:
-            self.estimate, self.accepted, self.variance = implied, True, self._variance(float(np.hypot(*delta)))
+            self.estimate, self.accepted, self.variance = implied, True, self._variance(float(np.hypot(*delta)), rho)
             return self.estimate
         prior = self.variance / (1.0 - self.weight)
         tol = self.gate * float(np.hypot(*(self.estimate - p))) + self.floor_km
@@ -125,7 +126,7 @@ class DestinationTrack:
         if float(np.hypot(*(implied - self.estimate))) <= tol:
             gain = self.weight
             if self.spread is not None:
-                gain = prior / (prior + self._variance(float(np.hypot(*delta))))
+                gain = prior / (prior + self._variance(float(np.hypot(*delta)), rho))
                 self.variance = (1.0 - gain) * prior
             self.estimate = self.estimate + gain * (implied - self.estimate)
             self.held, self.accepted = 0, True
@@ -137,7 +138,7 @@ class DestinationTrack:
             tol_new = self.gate * float(np.hypot(*(mean - p))) + self.floor_km
             if float(np.max(np.hypot(*(pts - mean).T))) <= tol_new:
                 self.estimate, self.held, self.accepted = mean, 0, True
-                self.variance = self._variance(float(np.hypot(*(mean - p))))
+                self.variance = self._variance(float(np.hypot(*(mean - p))), rho)
         return self.estimate
 
 

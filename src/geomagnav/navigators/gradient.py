@@ -274,6 +274,7 @@ class GradientHeadingEstimator:
         self.probing = self.jac.J is None
         self.theta = math.nan
         self.delta = None
+        self._error: np.ndarray | None = None  # e = S_k - S_d of the last solve
 
     def learn(self, obs: Observation) -> float | None:
         """Learn J from ``obs``; the next probe heading while J is unknown, else None."""
@@ -321,7 +322,7 @@ class GradientHeadingEstimator:
         about zero where e is not, a minimum of the linearised objective). NaN before a Δ."""
         if self.delta is None or self.jac.J is None:
             return math.nan
-        b = self.jac._diff(self._current, self.target) * self.weights
+        b = self._error * self.weights
         norm = float(np.linalg.norm(b))
         if norm == 0.0:
             return 0.0
@@ -330,7 +331,7 @@ class GradientHeadingEstimator:
     def solve(self) -> float:
         """Eq 7 with the current J for the last reading: sets ``delta`` and returns θ' (deg);
         call it again after changing J."""
-        error = self.jac._diff(self._current, self.target)
+        error = self._error = self.jac._diff(self._current, self.target)
         dn, de = newton_direction(self.jac.J, error, self.weights)  # eq 7
         self.delta = (dn, de)
         if dn != 0.0 or de != 0.0:
