@@ -43,6 +43,8 @@ __all__ = ["FeatureBuilder", "LegRecords", "Windows", "SurveyNavigator", "window
            "anchor_frame", "to_anchor_frame", "DestinationTrack"]
 
 DELTA_CAP_KM = 1000.0  # |Δ| beyond this is clipped (eq 7 under an ill-conditioned or corrupted J)
+REPROBE_STEPS = 3  # steps in a row of an unexplained signature error before the re-probe across
+REPROBE_FAR_KM = 40.0  # ... each with |Δ| beyond this (nearer, noise alone leaves much of e unexplained)
 
 
 def _capped_km(v) -> tuple[float, float]:
@@ -163,12 +165,17 @@ class FeatureBuilder:
     ``innovation_gate``: the track also ignores Δ_k where the estimator's innovation is loud
     (`JacobianEstimator.loud`: a field that bends, as an anomaly's does before its gradient
     exceeds the bound); ``track_spread``, ``track_rewind``: the track's ``spread`` and ``rewind``
-    (`DestinationTrack`). All are off in the survey, so the training data do not depend on them.
+    (`DestinationTrack`); ``reprobe_unexplained``: once per leg, where Δ_k leaves more than this
+    share ρ of the signature error unexplained (`GradientHeadingEstimator.unexplained`) at
+    `REPROBE_STEPS` regular steps in a row whose Δ_k the track accepted, each with
+    |Δ_k| > `REPROBE_FAR_KM`, the estimator probes again from there (``reprobing``: the vehicle
+    should steer its probe heading ``estimator.theta``; ``reprobe_started``: this step began it).
+    All are off in the survey, so the training data do not depend on them.
     """
 
     def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I"),
                  restore_across: bool = False, innovation_gate: bool = False, track_spread: float | None = None,
-                 track_rewind: int = 0):
+                 track_rewind: int = 0, reprobe_unexplained: float | None = None):
         unknown = [g for g in groups if g not in FEATURE_GROUPS]
         if unknown:
             raise ValueError(f"unknown feature groups {unknown}")
@@ -192,6 +199,10 @@ class FeatureBuilder:
         self.innovation_gate = innovation_gate
         self.regular = True  # the last gradient was a main field's (`REGULAR_GRADIENT_NT_KM`)
         self.trusted = True  # ... and its Δ agreed with the destination track
+        self.reprobe_unexplained = reprobe_unexplained
+        self.unexplained_steps = 0  # regular, accepted steps in a row with ρ above reprobe_unexplained
+        self.reprobes = 0
+        self.reprobe_started = False
 
     @property
     def n_features(self) -> int:
@@ -204,18 +215,43 @@ class FeatureBuilder:
         without a track)."""
         return self.estimator is not None and self.track.estimate is None and not self.regular
 
+    @property
+    def reprobing(self) -> bool:
+        """Whether the estimator probes again mid-leg (the destination track holds a P̂)."""
+        return self.estimator is not None and self.estimator.probing and self.track.estimate is not None
+
+    def _anchor(self, est, p) -> tuple[float, float]:
+        return _capped_km((1000.0 * (est[0] - p[0]), 1000.0 * (est[1] - p[1])))
+
+    def _reprobe_due(self, delta) -> bool:
+        """Whether this step's ρ completes the run that calls for the leg's re-probe."""
+        if self.reprobe_unexplained is None or self.reprobes:
+            return False
+        unexplained = (self.regular and self.trusted and math.hypot(*delta) > REPROBE_FAR_KM
+                       and self.estimator.unexplained > self.reprobe_unexplained)
+        self.unexplained_steps = self.unexplained_steps + 1 if unexplained else 0
+        return self.unexplained_steps >= REPROBE_STEPS
+
     def _displacements(self, obs: Observation) -> dict[str, tuple[float, float]]:
         self.estimator.update(obs)
+        self.reprobe_started = False
+        p = (obs.dr_north_m / 1000.0, obs.dr_east_m / 1000.0)
         if self.estimator.delta is None:
-            return {"delta": (0.0, 0.0), "anchor": (0.0, 0.0), "grad": (0.0, 1.0)}
+            if self.track.estimate is None:
+                return {"delta": (0.0, 0.0), "anchor": (0.0, 0.0), "grad": (0.0, 1.0)}
+            anchor = self._anchor(self.track.estimate, p)  # a re-probe: P̂ holds
+            return {"delta": anchor, "anchor": anchor, "grad": (0.0, 1.0)}
         g = gradient_nt_km(self.estimator)
         delta = _capped_km(self.estimator.delta)
         self.regular = not g > REGULAR_GRADIENT_NT_KM
-        p = (obs.dr_north_m / 1000.0, obs.dr_east_m / 1000.0)
         est = self.track.update(p, delta, self.regular and not (self.innovation_gate and self.estimator.jac.loud),
                                 self.estimator.unexplained if self.track.spread is not None else 0.0)
         self.trusted = self.track.accepted
-        anchor = _capped_km((1000.0 * (est[0] - p[0]), 1000.0 * (est[1] - p[1])))
+        if self._reprobe_due(delta):
+            self.estimator.reprobe()
+            self.reprobes += 1
+            self.reprobe_started = True
+        anchor = self._anchor(est, p)
         return {"delta": delta if self.trusted else anchor, "anchor": anchor,
                 "grad": (math.log10(max(g, 0.1)) if math.isfinite(g) else 0.0, float(self.regular))}
 

@@ -188,6 +188,17 @@ class LearnedParams(NavigatorParams):
         description="Where the field turns irregular, undo the destination track's moves at "
                     "the last this many regular steps before it (an anomaly's field bends "
                     "before its gradient exceeds the main field's bound); 0: none, as in the survey.")
+    reprobe_unexplained: float | None = Field(
+        0.4, gt=0, lt=1,
+        description="Probe again, once per leg, where eq 7's step leaves more than this share ρ "
+                    "of the signature error unexplained (`geomagnav.navigators.gradient."
+                    "GradientHeadingEstimator.unexplained`) at 3 regular steps in a row whose Δ "
+                    "the destination track accepted, more than 40 km out: the relaxed Broyden "
+                    "update corrects J only along the moves, so across a straight track J stays "
+                    "what the probes measured, and a wrong J there gives implied destinations "
+                    "that agree with each other but not with the field. The vehicle turns 90° "
+                    "from its last move and eq 6 over the two moves gives J afresh, for θ' and "
+                    "the features; unset: never, as in the survey.")
     hold_until_regular: bool = Field(
         True, description="Hold the last move's heading while the leg has had no regular step "
                           "(it started inside an anomaly: J, Δ and the destination track are the "
@@ -256,7 +267,8 @@ class _Learned(Navigator):
         self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature,
                                        restore_across=p.restore_across != "off",
                                        innovation_gate=p.track_innovation_gate, track_rewind=p.track_rewind,
-                                       track_spread=p.track_spread if p.track_weighting == "distance" else None)
+                                       track_spread=p.track_spread if p.track_weighting == "distance" else None,
+                                       reprobe_unexplained=p.reprobe_unexplained)
         self.x0 = self.features(first_observation)
         self.xs: deque = deque(maxlen=self.T)
         self.ys: deque = deque(maxlen=self.T)
@@ -308,6 +320,11 @@ class _Learned(Navigator):
         if observation.k >= 1:
             self.xs.append(x)
             self.ys.append(observation.last_heading_deg)
+        if self.features.reprobe_started:
+            self.estimator.reprobe()  # θ''s J is the same probes' across the track
+        if self.features.reprobing:
+            theta = self.features.estimator.theta
+            return Command(theta, diagnostics={"theta_calc": theta_c, "eta": math.nan, "reprobe": 1.0})
         ready = len(self.xs) >= self.T or self.predicts_from_start
         if not ready or self.estimator.probing:
             return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": math.nan})
@@ -406,7 +423,7 @@ class PaperParams(LearnedParams):
     """``[methods.attention-dr-paper]``: `LearnedParams` with the printed method's defaults:
     Algorithm 1's probes θ1 = 0, θ2 = 90, θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction
     every T steps (eq 19's windows), eq 34 from the first prediction, J as measured (no
-    `AcrossRestorer`), no course held, no innovation gate, the survey's destination track, the
+    `AcrossRestorer`), no course held, no innovation gate, no re-probe mid-leg, the survey's destination track, the
     model ``model-paper`` (eq 18-22 inputs, heading target; eq 34 two-sided from its sidecar)."""
 
     prediction: Literal["step", "window"] = Field(
@@ -431,6 +448,8 @@ class PaperParams(LearnedParams):
         "constant", description=LearnedParams.model_fields["track_weighting"].description)
     track_rewind: int = Field(
         0, ge=0, description=LearnedParams.model_fields["track_rewind"].description)
+    reprobe_unexplained: float | None = Field(
+        None, gt=0, lt=1, description=LearnedParams.model_fields["reprobe_unexplained"].description)
 
 
 class AttentionDRPaper(_Learned):

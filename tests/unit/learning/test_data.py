@@ -338,3 +338,42 @@ def test_track_rewind_undoes_the_steps_before_the_field_turns_irregular():
         held = track.update((6.0, 0.0), (0.0, 300.0), regular=False)
         np.testing.assert_allclose(held, straight if expected == "straight" else bent)
         assert not np.allclose(bent, straight)
+
+
+def test_an_unexplained_signature_error_probes_again_once_and_mends_j_across_the_track():
+    from geomagnav.field.elements import FieldElements
+    from geomagnav.sim.observation import Destination, Observation
+
+    G = np.array([[3e-3, 1e-3], [-2e-3, 2.5e-3], [4e-3, -1.5e-3]])  # nT/m, a linear field
+    S0 = np.array([25000.0, -3000.0, 40000.0])
+
+    def fe(n, e):
+        return FieldElements(*(S0 + G @ np.array([n, e])), math.nan, math.nan, math.nan, math.nan)
+
+    dest = Destination(fe(50000.0, 300000.0), fe(0.0, 0.0), 0.02, ("Bx", "By", "Bz"), "rms")
+    runs = {}
+    for threshold in (None, 0.4):
+        first = Observation(0, 0.0, fe(0.0, 0.0), 0.0, 0.0, math.nan, 0.0)
+        fb = FeatureBuilder(("delta", "anchor", "grad"), dest, first, ("Bx", "By"), reprobe_unexplained=threshold)
+        fb(first)
+        n = e = 0.0
+        heading, log = 0.0, []
+        for k in range(1, 40):  # north, east (the probes), then north unless the builder probes
+            n, e = n + 5000.0 * math.cos(math.radians(heading)), e + 5000.0 * math.sin(math.radians(heading))
+            fb(Observation(k, 0.1 * k, fe(n, e), n, e, heading, 5000.0))
+            if k == 2:
+                fb.estimator.jac.J[:, 1] = [1.5e-3, -1e-3, 2.2e-3]  # the probes erred across the track
+                fb.estimator.solve()
+            log.append((fb.estimator.unexplained, fb.trusted, fb.reprobe_started, fb.reprobing))
+            heading = fb.estimator.theta if fb.reprobing else (90.0 if k == 1 else 0.0)
+        runs[threshold] = (log, fb)
+    log, fb = runs[None]
+    assert all(rho > 0.4 for rho, *_ in log[1:10]) and not any(started or probing for _, _, started, probing in log)
+    np.testing.assert_allclose(fb.estimator.jacobian[:, 1], [1.5e-3, -1e-3, 2.2e-3])  # a straight track never mends it
+    log, fb = runs[0.4]
+    started = [k for k, (_, _, s, _) in enumerate(log, 1) if s]
+    assert len(started) == 1 and log[started[0] - 1][3]  # once per leg, and the vehicle turns to probe
+    k0 = started[0]
+    assert all(rho > 0.4 and trusted for rho, trusted, *_ in log[k0 - 3:k0 - 1]) and log[k0 - 1][1]  # 3 in a row
+    np.testing.assert_allclose(fb.estimator.jacobian, G, rtol=1e-9)  # eq 6 over the probe: J across mended
+    assert all(rho < 1e-9 for rho, *_ in log[k0:]) and all(trusted for _, trusted, *_ in log[-10:])

@@ -235,3 +235,24 @@ def test_a_leg_that_starts_inside_an_anomaly_holds_its_course_until_the_field_is
     other = _run("attention-dr", path, gradient_damping=1.0)  # θ''s J is not the features' J: the hold turns to probe
     assert other.reached and np.nansum(other.trajectory["diag_hold"]) < 30
     assert "diag_hold" not in _run("attention-dr").trajectory  # a main field is regular from the start
+
+
+def test_a_re_probe_mid_leg_turns_the_vehicle_across(monkeypatch):
+    from geomagnav.learning.data import FeatureBuilder
+
+    due = FeatureBuilder._reprobe_due
+    calls = []
+
+    def at_step_20(self, delta):  # the rule itself: tests/unit/learning/test_data.py
+        calls.append(due(self, delta))
+        return len(calls) == 20
+
+    monkeypatch.setattr(FeatureBuilder, "_reprobe_due", at_step_20)
+    r = _run("attention-dr")
+    t = r.trajectory
+    k = np.flatnonzero(np.nan_to_num(t["diag_reprobe"]) == 1.0)
+    assert k.size == 1 and r.reached
+    turn = wrap180(t["heading_cmd"][k[0]] - t["heading_cmd"][k[0] - 1])
+    assert abs(turn) == pytest.approx(90.0, abs=1e-6)  # the probe: 90° from the last move
+    assert not any(calls)  # paper-clean's J explains its signature error: the rule never fires
+    assert "diag_reprobe" not in _run("attention-dr", reprobe_unexplained=None).trajectory
