@@ -82,7 +82,7 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
     one_sided = {**step, "one_sided": True}
     broyden = {**one_sided, **BROYDEN, "model": dirs["broyden"]}
     off = {"restore_across": "off", "hold_until_regular": False, "track_innovation_gate": False,  # in flight, in
-           "track_weighting": "constant", "track_rewind": 0, "reprobe_unexplained": None}  # the order the last rungs add them
+           "track_weighting": "constant", "track_rewind": 0, "reprobe_unexplained": 1.0}  # the order the last rungs add them
     learned = {k: v for k, v in broyden.items() if k != "model"} | {"trust_gate": False, "warmup_steps": 0} | off
     return [
         ("as printed (eq 18-22 inputs, heading target, (D, I) secant θ', window prediction, eq 34 two-sided)",

@@ -188,8 +188,8 @@ class LearnedParams(NavigatorParams):
         description="Where the field turns irregular, undo the destination track's moves at "
                     "the last this many regular steps before it (an anomaly's field bends "
                     "before its gradient exceeds the main field's bound); 0: none, as in the survey.")
-    reprobe_unexplained: float | None = Field(
-        0.4, gt=0, lt=1,
+    reprobe_unexplained: float = Field(
+        0.4, gt=0, le=1,
         description="Probe again, once per leg, where eq 7's step leaves more than this share ρ "
                     "of the signature error unexplained (`geomagnav.navigators.gradient."
                     "GradientHeadingEstimator.unexplained`) at 3 regular steps in a row whose Δ "
@@ -198,7 +198,7 @@ class LearnedParams(NavigatorParams):
                     "what the probes measured, and a wrong J there gives implied destinations "
                     "that agree with each other but not with the field. The vehicle turns 90° "
                     "from its last move and eq 6 over the two moves gives J afresh, for θ' and "
-                    "the features; unset: never, as in the survey.")
+                    "the features; 1: never (ρ ≤ 1), as in the survey.")
     hold_until_regular: bool = Field(
         True, description="Hold the last move's heading while the leg has had no regular step "
                           "(it started inside an anomaly: J, Δ and the destination track are the "
@@ -448,8 +448,8 @@ class PaperParams(LearnedParams):
         "constant", description=LearnedParams.model_fields["track_weighting"].description)
     track_rewind: int = Field(
         0, ge=0, description=LearnedParams.model_fields["track_rewind"].description)
-    reprobe_unexplained: float | None = Field(
-        None, gt=0, lt=1, description=LearnedParams.model_fields["reprobe_unexplained"].description)
+    reprobe_unexplained: float = Field(
+        1.0, gt=0, le=1, description=LearnedParams.model_fields["reprobe_unexplained"].description)
 
 
 class AttentionDRPaper(_Learned):

@@ -80,7 +80,7 @@ def test_ladder_rungs_fly_each_network_with_a_gate_fitted_on_the_heading_it_stee
     assert rungs[3][2]["gradient_update"] == "broyden" and rungs[-1][2] == {}
     assert all(r[2]["warmup_steps"] == 0 for r in rungs[4:-7])  # the warm-up is one rung's one change
     in_flight = {"restore_across": "off", "hold_until_regular": False, "track_innovation_gate": False,
-                 "track_weighting": "constant", "track_rewind": 0, "reprobe_unexplained": None}
+                 "track_weighting": "constant", "track_rewind": 0, "reprobe_unexplained": 1.0}
     for i, rung in enumerate(rungs[-7:]):  # the in-flight rules, one a rung, in the order the ladder adds them
         assert rung[2] == dict(list(in_flight.items())[i:])
     assert all(in_flight.items() <= r[2].items() for r in rungs[4:-6])

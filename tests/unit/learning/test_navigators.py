@@ -255,4 +255,4 @@ def test_a_re_probe_mid_leg_turns_the_vehicle_across(monkeypatch):
     turn = wrap180(t["heading_cmd"][k[0]] - t["heading_cmd"][k[0] - 1])
     assert abs(turn) == pytest.approx(90.0, abs=1e-6)  # the probe: 90° from the last move
     assert not any(calls)  # paper-clean's J explains its signature error: the rule never fires
-    assert "diag_reprobe" not in _run("attention-dr", reprobe_unexplained=None).trajectory
+    assert "diag_reprobe" not in _run("attention-dr", reprobe_unexplained=1.0).trajectory
