@@ -423,8 +423,9 @@ class PaperParams(LearnedParams):
     """``[methods.attention-dr-paper]``: `LearnedParams` with the printed method's defaults:
     Algorithm 1's probes θ1 = 0, θ2 = 90, θ' of eq 5-7 on (D, I) by eq 6's secant, a prediction
     every T steps (eq 19's windows), eq 34 from the first prediction, J as measured (no
-    `AcrossRestorer`), no course held, no innovation gate, no re-probe mid-leg, the survey's destination track, the
-    model ``model-paper`` (eq 18-22 inputs, heading target; eq 34 two-sided from its sidecar)."""
+    `AcrossRestorer`), no course held, no innovation gate, no re-probe mid-leg, the survey's
+    destination track, the model ``model-paper`` (eq 18-22 inputs, heading target; eq 34
+    two-sided from its sidecar)."""
 
     prediction: Literal["step", "window"] = Field(
         "window", description=LearnedParams.model_fields["prediction"].description)
