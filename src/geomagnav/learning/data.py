@@ -223,12 +223,12 @@ class FeatureBuilder:
     def _anchor(self, est, p) -> tuple[float, float]:
         return _capped_km((1000.0 * (est[0] - p[0]), 1000.0 * (est[1] - p[1])))
 
-    def _reprobe_due(self, delta) -> bool:
+    def _reprobe_due(self, delta, rho: float) -> bool:
         """Whether this step's ρ completes the run that calls for the leg's re-probe."""
         if self.reprobe_unexplained is None or self.reprobes:
             return False
         unexplained = (self.regular and self.trusted and math.hypot(*delta) > REPROBE_FAR_KM
-                       and self.estimator.unexplained > self.reprobe_unexplained)
+                       and rho > self.reprobe_unexplained)
         self.unexplained_steps = self.unexplained_steps + 1 if unexplained else 0
         return self.unexplained_steps >= REPROBE_STEPS
 
@@ -244,10 +244,11 @@ class FeatureBuilder:
         g = gradient_nt_km(self.estimator)
         delta = _capped_km(self.estimator.delta)
         self.regular = not g > REGULAR_GRADIENT_NT_KM
-        est = self.track.update(p, delta, self.regular and not (self.innovation_gate and self.estimator.jac.loud),
-                                self.estimator.unexplained if self.track.spread is not None else 0.0)
+        uses_rho = self.track.spread is not None or self.reprobe_unexplained is not None  # the survey: neither
+        rho = self.estimator.unexplained if uses_rho else 0.0
+        est = self.track.update(p, delta, self.regular and not (self.innovation_gate and self.estimator.jac.loud), rho)
         self.trusted = self.track.accepted
-        if self._reprobe_due(delta):
+        if self._reprobe_due(delta, rho):
             self.estimator.reprobe()
             self.reprobes += 1
             self.reprobe_started = True

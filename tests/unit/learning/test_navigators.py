@@ -243,8 +243,8 @@ def test_a_re_probe_mid_leg_turns_the_vehicle_across(monkeypatch):
     due = FeatureBuilder._reprobe_due
     calls = []
 
-    def at_step_20(self, delta):  # the rule itself: tests/unit/learning/test_data.py
-        calls.append(due(self, delta))
+    def at_step_20(self, delta, rho):  # the rule itself: tests/unit/learning/test_data.py
+        calls.append(due(self, delta, rho))
         return len(calls) == 20
 
     monkeypatch.setattr(FeatureBuilder, "_reprobe_due", at_step_20)
