@@ -33,10 +33,23 @@ from geomagnav.navigators.gradient import GradientHeadingEstimator, probe_headin
 from geomagnav.core.angles import bearing_deg, circular_mean_deg
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
-__all__ = ["LearnedParams", "PaperParams", "AttentionDR", "AttentionDRPaper", "TALSTMOnly", "LSTMNoAttention", "MLEGate", "Predictor", "load_predictor"]
+__all__ = ["LearnedParams", "PaperParams", "theta_components", "AttentionDR", "AttentionDRPaper", "TALSTMOnly", "LSTMNoAttention", "MLEGate", "Predictor", "load_predictor"]
 
 NO_ATTENTION_STEM = "model-no-attention"
 PAPER_STEM = "model-paper"
+VECTOR: tuple[Element, ...] = ("Bx", "By", "Bz")
+
+
+def theta_components(objective: tuple[Element, ...]) -> tuple[Element, ...]:
+    """The elements of S that θ' solves eq 7 on by default, for a mission's objective elements.
+
+    The measured vector (Bx, By, Bz) where the objective has all three, else the objective's
+    elements. D, I, H and F are functions of the vector; eq 8's weights 1/|S_0 − S_d| let the
+    elements that barely change over the leg (often D or I) dominate the least squares, where
+    their linearisation far from the destination can point the step towards another place of
+    the same D and I.
+    """
+    return VECTOR if set(VECTOR) <= set(objective) else tuple(objective)
 
 
 class Predictor:
@@ -115,8 +128,9 @@ class LearnedParams(NavigatorParams):
     gradient_window: int = Field(default=2, ge=2, description="Moves in the eq 6 fit of the θ' "
                                                               "estimator, as in gradient-2d.")
     gradient_components: tuple[Element, ...] | None = Field(
-        None, description="Elements of S in θ' (eq 5 uses D, I); unset = the mission's objective "
-                          "components (eq 8), solved by weighted least squares.")
+        None, description="Elements of S in θ' (eq 5 uses D, I), solved by weighted least squares; "
+                          "unset = the measured vector (Bx, By, Bz) where the mission's objective (eq 8) "
+                          "has all three, else the objective's elements (`theta_components`).")
     gradient_update: Literal["secant", "broyden"] = Field(
         "broyden", description="How J is updated: \"secant\" (eq 6 over the last moves) or "
                                "\"broyden\" (the relaxed rank-one update after every move).")
@@ -256,7 +270,7 @@ class _Learned(Navigator):
 
     def reset(self, destination: Destination, first_observation: Observation) -> None:
         p = self.params
-        components = p.gradient_components or destination.components
+        components = p.gradient_components or theta_components(destination.components)
         if self.estimator is None or self.estimator.components != tuple(components):
             self.estimator = GradientHeadingEstimator(components, p.gradient_window, p.min_angle_deg, p.gradient_update,
                                                       damping=p.gradient_damping,

@@ -9,8 +9,9 @@ from geomagnav.core.angles import wrap180
 from geomagnav.core.errors import ConfigError, ModelFileError
 from geomagnav.core.registry import available_navigators, get_navigator
 from geomagnav.field.elements import ELEMENT_NAMES, FieldElements
-from geomagnav.learning.navigators import load_predictor
-from geomagnav.navigators.gradient import meridian_heading
+from geomagnav.learning.navigators import load_predictor, theta_components
+from geomagnav.navigators.gradient import meridian_heading, newton_direction
+from geomagnav.sim.objective import Objective, element_vector
 from geomagnav.sim.mission import mission_generators, run_mission
 from geomagnav.sim.scenario import load_scenario
 
@@ -64,6 +65,60 @@ def test_fixed_eta_one_is_the_gradient_navigator():
              gradient_damping=1.0, probes="north-east").trajectory
     d = _run("gradient-2d", components=["F", "I"]).trajectory
     np.testing.assert_allclose(c["heading_cmd"], d["heading_cmd"])
+
+
+def test_theta_prime_solves_on_the_measured_vector_unless_told_otherwise():
+    assert theta_components(("Bx", "By", "Bz", "D", "I")) == ("Bx", "By", "Bz")
+    assert theta_components(("D", "I")) == ("D", "I") and theta_components(("Bx", "Bz", "I")) == ("Bx", "Bz", "I")
+    sc = load_scenario("paper-clean")
+    for params, components in (({}, ("Bx", "By", "Bz")), ({"gradient_components": ["D", "I"]}, ("D", "I"))):
+        g = mission_generators(0)
+        nav = get_navigator("attention-dr", {**sc.method_params("attention-dr"), **params}, g["navigator"])
+        run_mission(sc.spec, nav, generators=g)
+        assert nav.estimator.components == components
+    assert get_navigator("attention-dr-paper").params.gradient_components == ("D", "I")  # eq 5
+
+
+# A north Atlantic leg (world-0022-control of seed 2000): 264 km due east, WMM2025 at 2028.3
+NORTH_ATLANTIC = """
+name = "north-atlantic"
+[mission]
+start = { lat = 29.094816854162357, lon = -59.4063292431827 }
+waypoints = [{ lat = 29.063467898893343, lon = -56.694380052801904 }]
+epoch = 2028.3092643159569
+[field]
+model = "wmm2025"
+[projection]
+zone = 21
+northern = true
+ellipsoid = "intl"
+"""
+
+
+def test_eq7_on_the_five_elements_points_far_off_where_the_vector_does_not(tmp_path):
+    # With the true J at the start, D and I (which barely change over the leg, so weigh most in
+    # eq 8) turn the five-element step towards a place 125 km south with the destination's D and I.
+    f = tmp_path / "north-atlantic.toml"
+    f.write_text(NORTH_ATLANTIC)
+    sp = load_scenario(f).spec
+    comps = ("Bx", "By", "Bz", "D", "I")
+    objective = Objective(sp.signature(*sp.waypoints[0]), sp.signature(*sp.start), comps)
+
+    def s(e, n):
+        return element_vector(sp.signature(*sp.projection.inverse(e, n)), comps)
+
+    e0, n0 = sp.projection.forward(*sp.start)
+    e1, n1 = sp.projection.forward(*sp.waypoints[0])
+    J = np.column_stack([s(e0, n0 + 1e3) - s(e0, n0 - 1e3), s(e0 + 1e3, n0) - s(e0 - 1e3, n0)]) / 2e3
+    error = s(e0, n0) - objective.target
+    weights = 1.0 / np.sqrt(objective.scale)
+    bearing = math.degrees(math.atan2(e1 - e0, n1 - n0))
+
+    def off(rows):
+        dn, de = newton_direction(J[rows], error[rows], weights[rows])
+        return abs(wrap180(math.degrees(math.atan2(de, dn)) - bearing))
+
+    assert off([0, 1, 2, 3, 4]) > 60.0 and off([0, 1, 2]) < 25.0
 
 
 def test_theta_prime_steers_the_warm_up_unless_the_trust_gate_fires():
