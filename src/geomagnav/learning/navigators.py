@@ -131,6 +131,11 @@ class LearnedParams(NavigatorParams):
         None, description="Elements of S in θ' (eq 5 uses D, I), solved by weighted least squares; "
                           "unset = the measured vector (Bx, By, Bz) where the mission's objective (eq 8) "
                           "has all three, else the objective's elements (`theta_components`).")
+    gradient_weighting: Literal["objective", "noise"] = Field(
+        "noise", description="Eq 7's least-squares weights in θ': \"noise\", each element's error in nT of "
+                             "the measured vector (`geomagnav.navigators.gradient.noise_weights`: the "
+                             "maximum-likelihood step under isotropic magnetometer noise); \"objective\", "
+                             "eq 8's 1/|S_0 − S_d|, which favour the elements that change least over the leg.")
     gradient_update: Literal["secant", "broyden"] = Field(
         "broyden", description="How J is updated: \"secant\" (eq 6 over the last moves) or "
                                "\"broyden\" (the relaxed rank-one update after every move).")
@@ -271,11 +276,13 @@ class _Learned(Navigator):
     def reset(self, destination: Destination, first_observation: Observation) -> None:
         p = self.params
         components = p.gradient_components or theta_components(destination.components)
-        if self.estimator is None or self.estimator.components != tuple(components):
+        if (self.estimator is None or self.estimator.components != tuple(components)
+                or self.estimator.weighting != p.gradient_weighting):
             self.estimator = GradientHeadingEstimator(components, p.gradient_window, p.min_angle_deg, p.gradient_update,
                                                       damping=p.gradient_damping,
                                                       quiet_damping=p.gradient_quiet_damping,
-                                                      restore_across=p.restore_across == "both")
+                                                      restore_across=p.restore_across == "both",
+                                                      weighting=p.gradient_weighting)
         self.estimator.reset(destination)
         self.bend = _Bend(destination, self.params) if self.params.approach == "bend" else None
         self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature,
@@ -445,6 +452,8 @@ class PaperParams(LearnedParams):
         "window", description=LearnedParams.model_fields["prediction"].description)
     gradient_components: tuple[Element, ...] | None = Field(
         ("D", "I"), description=LearnedParams.model_fields["gradient_components"].description)
+    gradient_weighting: Literal["objective", "noise"] = Field(
+        "objective", description=LearnedParams.model_fields["gradient_weighting"].description)
     gradient_update: Literal["secant", "broyden"] = Field(
         "secant", description=LearnedParams.model_fields["gradient_update"].description)
     gradient_damping: float = Field(

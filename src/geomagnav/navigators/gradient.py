@@ -24,7 +24,7 @@ from geomagnav.core.angles import bearing_deg
 from geomagnav.sim.objective import Objective, element_vector
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
-__all__ = ["PROBE_HEADINGS", "REGULAR_GRADIENT_NT_KM", "meridian_heading", "probes_about", "probe_headings",
+__all__ = ["PROBE_HEADINGS", "REGULAR_GRADIENT_NT_KM", "noise_weights", "meridian_heading", "probes_about", "probe_headings",
            "InnovationGate", "JacobianEstimator", "GradientHeadingEstimator", "gradient_nt_km", "AcrossRestorer", "Gradient2DParams",
            "Gradient2D"]
 
@@ -223,6 +223,19 @@ def newton_direction(J: np.ndarray, error: np.ndarray, weights: np.ndarray) -> t
     return float(delta[0]), float(delta[1])
 
 
+def noise_weights(components, signature) -> np.ndarray:
+    """Weights that put each element's error in nT of the measured vector, to first order.
+
+    1 for Bx, By, Bz, F and H; H·π/180 per degree of D and F·π/180 per degree of I (``signature``'s
+    H and F): δ rad of D is a move of H·δ nT across the horizontal field, δ rad of I one of F·δ nT.
+    With them eq 7's least squares is the maximum-likelihood step under isotropic magnetometer
+    noise, where eq 8's weights 1/|S_0 − S_d| instead favour the elements that change least.
+    """
+    rad = math.pi / 180.0
+    return np.array([float(signature.H) * rad if c == "D" else float(signature.F) * rad if c == "I" else 1.0
+                     for c in components])
+
+
 class GradientHeadingEstimator:
     """The calculated heading θ' of eq 5-7 from measured moves (reusable by other navigators).
 
@@ -241,14 +254,19 @@ class GradientHeadingEstimator:
     probe_headings : the probe moves, degrees.
     keep_jacobian : keep J from the previous leg (skipping the probes) instead of re-probing.
     restore_across : after each eq 7 solve, pass J through a fresh-per-leg `AcrossRestorer`.
+    weighting : eq 7's least-squares weights, ``"objective"`` (eq 8's 1/|S_0 - S_d|) or
+        ``"noise"`` (`noise_weights`).
     """
 
     def __init__(self, components=("D", "I"), window: int = 2, min_angle_deg: float = 20.0,
                  update: str = "secant", probe_headings=PROBE_HEADINGS, keep_jacobian: bool = False,
                  damping: float = 1.0, quiet_damping: float | None = None, restore_across: bool = False,
-                 judge_innovations: bool = False):
+                 judge_innovations: bool = False, weighting: str = "objective"):
+        if weighting not in ("objective", "noise"):
+            raise ValueError(f"weighting must be 'objective' or 'noise', got {weighting!r}")
         self.jac = JacobianEstimator(components, window, min_angle_deg, update, damping, quiet_damping,
                                      judge_innovations=judge_innovations)
+        self.weighting = weighting
         self.restore_across = restore_across
         self.restorer: AcrossRestorer | None = None
         self.components = self.jac.components
@@ -264,10 +282,11 @@ class GradientHeadingEstimator:
         return self.jac.J
 
     def reset(self, destination: Destination) -> None:
-        """Start a leg: target S_d and the eq 8 weights 1/|S_0 - S_d| of the components."""
+        """Start a leg: target S_d and the least-squares weights of the components (``weighting``)."""
         objective = Objective(destination.signature, destination.start_signature, self.components)
         self.target = objective.target
-        self.weights = 1.0 / np.sqrt(objective.scale)
+        self.weights = (noise_weights(self.components, destination.signature) if self.weighting == "noise"
+                        else 1.0 / np.sqrt(objective.scale))
         self.jac.reset(keep_jacobian=self.keep_jacobian)
         self.restorer = AcrossRestorer() if self.restore_across else None
         self._probes = 0

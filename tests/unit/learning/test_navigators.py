@@ -75,8 +75,11 @@ def test_theta_prime_solves_on_the_measured_vector_unless_told_otherwise():
         g = mission_generators(0)
         nav = get_navigator("attention-dr", {**sc.method_params("attention-dr"), **params}, g["navigator"])
         run_mission(sc.spec, nav, generators=g)
-        assert nav.estimator.components == components
-    assert get_navigator("attention-dr-paper").params.gradient_components == ("D", "I")  # eq 5
+        assert nav.estimator.components == components and nav.estimator.weighting == "noise"
+    np.testing.assert_array_equal(nav.estimator.weights, [np.radians(1.0) * sc.spec.signature(*sc.spec.waypoints[0]).H,
+                                                          np.radians(1.0) * sc.spec.signature(*sc.spec.waypoints[0]).F])
+    paper = get_navigator("attention-dr-paper").params  # eq 5
+    assert paper.gradient_components == ("D", "I") and paper.gradient_weighting == "objective"
 
 
 # A north Atlantic leg (world-0022-control of seed 2000): 264 km due east, WMM2025 at 2028.3

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from geomagnav.core.angles import bearing_deg, wrap180
-from geomagnav.field.elements import FieldElements
+from geomagnav.field.elements import FieldElements, elements_from_xyz
 from geomagnav.navigators import GradientHeadingEstimator, JacobianEstimator
-from geomagnav.navigators.gradient import meridian_heading, newton_direction
+from geomagnav.navigators.gradient import meridian_heading, newton_direction, noise_weights
 from geomagnav.sim import Observation
 
 
@@ -46,6 +46,24 @@ def test_unexplained_share_is_zero_where_eq7_matches_the_signature_and_one_at_a_
     est.jac.J = np.outer(u, [1.0, 0.0]) * 1e-6
     est.solve()
     assert math.hypot(*est.delta) < 1e-12 and est.unexplained == pytest.approx(1.0)
+
+
+def test_noise_weights_put_each_element_error_in_nt_of_the_measured_vector():
+    b = np.array([30000.0, -2500.0, 24000.0])
+    s = elements_from_xyz(*b)
+    w = noise_weights(("Bx", "By", "Bz", "F", "H", "D", "I"), s)
+    np.testing.assert_array_equal(w[:5], 1.0)
+    rng = np.random.default_rng(0)
+    for _ in range(20):  # a small change of the vector: |δB| >= the weighted change of each element
+        db = rng.normal(0.0, 5.0, 3)
+        t = elements_from_xyz(*(b + db))
+        for c, wc in zip(("D", "I"), w[5:]):
+            assert abs(wc * (getattr(t, c) - getattr(s, c))) <= np.linalg.norm(db) * (1 + 1e-3)
+    horizontal = np.array([-b[1], b[0], 0.0]) / math.hypot(b[0], b[1])  # across H: D alone moves
+    t = elements_from_xyz(*(b + 3.0 * horizontal))
+    assert w[5] * (t.D - s.D) == pytest.approx(3.0, rel=1e-3)
+    with pytest.raises(ValueError, match="weighting"):
+        GradientHeadingEstimator(weighting="eq9")
 
 
 def test_collinear_moves_update_only_the_observed_direction(plane):
