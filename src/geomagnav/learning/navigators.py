@@ -44,10 +44,11 @@ def theta_components(objective: tuple[Element, ...]) -> tuple[Element, ...]:
     """The elements of S that θ' solves eq 7 on by default, for a mission's objective elements.
 
     The measured vector (Bx, By, Bz) where the objective has all three, else the objective's
-    elements. D, I, H and F are functions of the vector; eq 8's weights 1/|S_0 − S_d| let the
-    elements that barely change over the leg (often D or I) dominate the least squares, where
-    their linearisation far from the destination can point the step towards another place of
-    the same D and I.
+    elements. D, I, H and F are functions of the vector and add no information of their own;
+    under eq 8's weights 1/|S_0 − S_d| (``gradient_weighting = "objective"``) the elements that
+    barely change over the leg, often D or I, dominate the least squares, and their
+    linearisation far from the destination can point the step towards another place with the
+    same D and I.
     """
     return VECTOR if set(VECTOR) <= set(objective) else tuple(objective)
 
