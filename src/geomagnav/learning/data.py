@@ -201,7 +201,7 @@ class FeatureBuilder:
         self.trusted = True  # ... and its Δ agreed with the destination track
         self.reprobe_unexplained = reprobe_unexplained
         self.unexplained_steps = 0  # regular, accepted steps in a row with ρ above reprobe_unexplained
-        self.reprobes = 0
+        self.reprobed = False  # the leg's one re-probe has begun
         self.reprobe_started = False
 
     @property
@@ -225,7 +225,7 @@ class FeatureBuilder:
 
     def _reprobe_due(self, delta, rho: float) -> bool:
         """Whether this step's ρ completes the run that calls for the leg's re-probe."""
-        if self.reprobe_unexplained is None or self.reprobes:
+        if self.reprobe_unexplained is None or self.reprobed:
             return False
         unexplained = (self.regular and self.trusted and math.hypot(*delta) > REPROBE_FAR_KM
                        and rho > self.reprobe_unexplained)
@@ -250,7 +250,7 @@ class FeatureBuilder:
         self.trusted = self.track.accepted
         if self._reprobe_due(delta, rho):
             self.estimator.reprobe()
-            self.reprobes += 1
+            self.reprobed = True
             self.reprobe_started = True
         anchor = self._anchor(est, p)
         return {"delta": delta if self.trusted else anchor, "anchor": anchor,

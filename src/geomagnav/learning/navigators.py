@@ -277,8 +277,7 @@ class _Learned(Navigator):
     def reset(self, destination: Destination, first_observation: Observation) -> None:
         p = self.params
         components = p.gradient_components or theta_components(destination.components)
-        if (self.estimator is None or self.estimator.components != tuple(components)
-                or self.estimator.weighting != p.gradient_weighting):
+        if self.estimator is None or self.estimator.components != tuple(components):
             self.estimator = GradientHeadingEstimator(components, p.gradient_window, p.min_angle_deg, p.gradient_update,
                                                       damping=p.gradient_damping,
                                                       quiet_damping=p.gradient_quiet_damping,
