@@ -29,7 +29,7 @@ from geomagnav.core.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
 from geomagnav.learning.data import FeatureBuilder, anchor_frame
 from geomagnav.navigators.base import Navigator, NavigatorParams
-from geomagnav.navigators.gradient import GradientHeadingEstimator, probe_headings, probes_about
+from geomagnav.navigators.gradient import VECTOR, GradientHeadingEstimator, probe_headings, probes_about
 from geomagnav.core.angles import bearing_deg, circular_mean_deg
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
@@ -37,7 +37,6 @@ __all__ = ["LearnedParams", "PaperParams", "theta_components", "AttentionDR", "A
 
 NO_ATTENTION_STEM = "model-no-attention"
 PAPER_STEM = "model-paper"
-VECTOR: tuple[Element, ...] = ("Bx", "By", "Bz")
 
 
 def theta_components(objective: tuple[Element, ...]) -> tuple[Element, ...]:

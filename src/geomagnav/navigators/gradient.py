@@ -24,7 +24,7 @@ from geomagnav.core.angles import bearing_deg
 from geomagnav.sim.objective import Objective, element_vector
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
-__all__ = ["PROBE_HEADINGS", "REGULAR_GRADIENT_NT_KM", "noise_weights", "meridian_heading", "probes_about", "probe_headings",
+__all__ = ["PROBE_HEADINGS", "REGULAR_GRADIENT_NT_KM", "VECTOR", "noise_weights", "meridian_heading", "probes_about", "probe_headings",
            "InnovationGate", "JacobianEstimator", "GradientHeadingEstimator", "gradient_nt_km", "AcrossRestorer", "Gradient2DParams",
            "Gradient2D"]
 
@@ -365,11 +365,11 @@ class GradientHeadingEstimator:
 # "Attention-DR as printed, and geomagnav's region-free attention-dr"): a measured gradient above
 # this bound is no main field, so Δ there is not trusted (an anomaly).
 REGULAR_GRADIENT_NT_KM = 20.0
-_VECTOR = ("Bx", "By", "Bz")
+VECTOR: tuple[Element, ...] = ("Bx", "By", "Bz")  # the measured vector
 
 
 def _vector_rows(estimator: GradientHeadingEstimator) -> list[int]:
-    return [i for i, c in enumerate(estimator.components) if c in _VECTOR]
+    return [i for i, c in enumerate(estimator.components) if c in VECTOR]
 
 
 def gradient_nt_km(estimator: GradientHeadingEstimator) -> float:
