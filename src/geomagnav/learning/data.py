@@ -347,6 +347,18 @@ def anchor_frame(X: np.ndarray, groups) -> tuple[np.ndarray, np.ndarray, np.ndar
     return out, np.degrees(phi), rho
 
 
+def mirror_across(X: np.ndarray, groups) -> np.ndarray:
+    """Windows X (..., T, F) in the anchor frame (`anchor_frame`) reflected across the anchor's
+    line: the across component of every ``delta`` and ``anchor`` vector negated; other groups,
+    scalars, are unchanged."""
+    col = {g: 2 * i for i, g in enumerate(groups)}
+    out = np.array(X, dtype=float, copy=True)
+    for g in ("delta", "anchor"):
+        if g in col:
+            out[..., col[g] + 1] *= -1.0
+    return out
+
+
 def to_anchor_frame(w: Windows, groups) -> Windows:
     """`anchor_frame` applied to windows: X rotated and scaled, target headings made relative to
     φ, displacements (north, east) rotated into (along, across) km, ``frame_km`` = ρ. Windows that

@@ -27,7 +27,8 @@ from pydantic import Field
 
 from geomagnav.core.errors import ModelFileError
 from geomagnav.learning.calibration import anomaly_weight, fuse_headings, window_error
-from geomagnav.learning.data import FeatureBuilder, anchor_frame
+from geomagnav.learning.config import REGION_FREE
+from geomagnav.learning.data import FeatureBuilder, anchor_frame, mirror_across
 from geomagnav.navigators.base import Navigator, NavigatorParams
 from geomagnav.navigators.gradient import VECTOR, GradientHeadingEstimator, probe_headings, probes_about
 from geomagnav.core.angles import bearing_deg, circular_mean_deg
@@ -70,24 +71,47 @@ class Predictor:
         self.heading_inputs = cfg.heading_inputs
         self._km_per_unit = cfg.displacement_scale_km if cfg.target == "displacement" else math.nan
         self.anchor_frame = cfg.frame == "anchor"
+        # mirroring is defined where every input is an anchor-frame vector or a scalar
+        self.mirrorable = self.anchor_frame and set(meta.features) <= REGION_FREE
         self._forward = _ta_lstm_kernel.forward
         self._attention = bool(meta.attention)
         self._weights = _ta_lstm_kernel.kernel_weights(state)
 
-    def __call__(self, x: np.ndarray, y: np.ndarray):
+    def __call__(self, x: np.ndarray, y: np.ndarray, mirror_average: bool = False):
         """(headings (T,) deg, alpha diagonal (T,), beta of the last decoder step (T,), distance to
-        go (T,) km, NaN for heading-trained models) for raw features ``x`` (T, F) and headings ``y``."""
+        go (T,) km, NaN for heading-trained models) for raw features ``x`` (T, F) and headings ``y``.
+
+        ``mirror_average`` (`mirrorable` models only: anchor frame, region-free inputs): the mean of the outputs for the window and
+        for its mirror image across the anchor's line, mirrored back,
+
+            u = ½ (f(x) + M f(M x)),   M = diag(1, −1) on each (along, across) pair,
+
+        which makes the prediction mirror-equivariant: a window with no preferred side (Δ on the
+        anchor's line, the track along it) gives a heading along the anchor's line, whatever
+        side the network's fit leans to.
+        """
+        if mirror_average and not self.mirrorable:
+            raise ValueError("mirror_average needs a model whose inputs are region-free, in the anchor frame")
         x = np.asarray(x, float)
         phi, km = 0.0, self._km_per_unit
         if self.anchor_frame:
             xf, phis, rhos = anchor_frame(x[None], self.meta.features)
             x, phi, km = xf[0], float(phis[0]), float(rhos[0])
         y = np.radians(np.asarray(y, float)) if self.heading_inputs else np.full(len(y), math.nan)
-        yu = np.nan_to_num(np.stack((np.sin(y), np.cos(y)), axis=-1), nan=0.0)  # NaN: the zero vector
-        u, a, b = self._forward(np.ascontiguousarray(self.meta.normalise(x), dtype=float), yu,
-                                self._attention, *self._weights)
+        u, a, b = self._run(x, y)
+        if mirror_average:
+            um, am, bm = self._run(mirror_across(x, self.meta.features), np.radians(2.0 * phi) - y)  # headings about φ
+            u = np.stack(((u[:, 0] - um[:, 0]) / 2.0, (u[:, 1] + um[:, 1]) / 2.0), axis=-1)
+            a, b = (a + am) / 2.0, (b + bm) / 2.0
         headings = (np.degrees(np.arctan2(u[:, 0], u[:, 1])) + phi) % 360.0
         return headings, np.diagonal(a).copy(), b[-1].copy(), np.hypot(u[:, 0], u[:, 1]) * km
+
+    def _run(self, x: np.ndarray, y: np.ndarray):
+        """Eq 23-31 on normalised features ``x`` (T, F) and headings ``y`` (T,) rad (NaN: none):
+        outputs u (T, 2) = (across or east, along or north), α (T, T), β (T, T)."""
+        yu = np.nan_to_num(np.stack((np.sin(y), np.cos(y)), axis=-1), nan=0.0)  # NaN: the zero vector
+        return self._forward(np.ascontiguousarray(self.meta.normalise(x), dtype=float), yu,
+                             self._attention, *self._weights)
 
     def in_range(self, x: np.ndarray) -> bool:
         """Whether every raw feature of the window ``x`` (T, F) lies in the training inputs'
@@ -225,6 +249,12 @@ class LearnedParams(NavigatorParams):
                           "only with restore_across = \"both\", whose re-probe of θ' ends the hold "
                           "once the field along the track is regular, and only for models with "
                           "region-free inputs, which keep the track.")
+    mirror_average: bool = Field(
+        True, description="Average the network's prediction with that for the window's mirror image "
+                          "across the anchor's line, mirrored back (`Predictor.__call__`), so that it "
+                          "leans to neither side of the dead-reckoned destination where nothing in "
+                          "the inputs says which; only for models whose inputs are in the anchor "
+                          "frame whose inputs are all region-free (ignored for the others).")
     approach: Literal["straight", "bend"] = Field(
         "straight",
         description="\"straight\": steer the fused heading to the end; \"bend\": from 3x to go "
@@ -260,6 +290,7 @@ class _Learned(Navigator):
             self.error_model = replace(self.error_model, one_sided=p.one_sided)
         self.estimator: GradientHeadingEstimator | None = None
         self.holds = p.hold_until_regular and p.restore_across == "both"  # without the re-probe a hold never ends
+        self.mirror_average = p.mirror_average and self.predictor.mirrorable
         self.cal_window = p.calibration_window or meta.config.calibration_window or self.T
         survey = meta.config.data
         self.probes = p.probes or survey.probes
@@ -316,7 +347,7 @@ class _Learned(Navigator):
             togo = float(self.window_togo[self.window_age])
             self.window_age += 1
             return theta, {"togo_km": togo}
-        headings, alpha, beta, togo = self.predictor(*self._window())
+        headings, alpha, beta, togo = self.predictor(*self._window(), mirror_average=self.mirror_average)
         self.window_pred, self.window_age = headings, 1
         self.window_togo = togo
         diag = {"togo_km": float(self.window_togo[0])}

@@ -134,8 +134,8 @@ def test_theta_prime_steers_the_warm_up_unless_the_trust_gate_fires():
         assert warm.sum() >= warmup - 3  # from the end of the probes
         np.testing.assert_array_equal(t["diag_eta"][warm], 1.0)
         np.testing.assert_allclose(t["heading_cmd"][warm], t["diag_theta_calc"][warm])
-    t = _run("attention-dr", warmup_steps=0).trajectory
-    assert (t["diag_eta"][2:5] < 1.0).any()  # eq 34 from the first prediction: the network's early disagreement
+    t = _run("attention-dr", warmup_steps=0, mirror_average=False).trajectory
+    assert (t["diag_eta"][2:5] < 1.0).any()  # eq 34 from the first prediction: the plain network's early disagreement
     t = _run("attention-dr", "paper-anomaly", warmup_steps=T).trajectory
     untrusted = np.isfinite(t["diag_eta"]) & (np.minimum(t["k"], T) < T) & (t["diag_eta"] == 0.0)
     assert untrusted.any()  # the trust gate goes first: the anomaly's steps inside the warm-up

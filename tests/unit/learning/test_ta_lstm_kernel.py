@@ -78,3 +78,52 @@ def test_numpy_weights_are_the_torch_models(stem):
     y = np.linspace(0.0, 350.0, meta.window)
     for a, b in zip(Predictor(weights, meta)(x, y), Predictor(model.state_dict(), meta)(x, y)):
         np.testing.assert_array_equal(a, b)
+
+
+def _reflect(x, groups, phi_deg):
+    """Raw (north, east) windows reflected across the line at bearing ``phi_deg``."""
+    u = np.array([np.cos(np.radians(phi_deg)), np.sin(np.radians(phi_deg))])
+    col = {g: 2 * i for i, g in enumerate(groups)}
+    out = x.copy()
+    for g in ("delta", "anchor"):
+        v = x[:, col[g] : col[g] + 2]
+        out[:, col[g] : col[g] + 2] = 2.0 * (v @ u)[:, None] * u - v
+    return out
+
+
+@pytest.mark.parametrize("stem", ["model", "model-no-attention"])
+def test_mirror_average_is_mirror_equivariant_and_the_plain_network_is_not(stem):
+    predictor = Predictor(*load_weights(None, stem))
+    meta = predictor.meta
+    assert predictor.mirrorable
+    col = 2 * list(meta.features).index("anchor")
+    rng = np.random.default_rng(5)
+    T, F = meta.window, meta.n_features
+    y = np.full(T, np.nan)
+    lean = []
+    for _ in range(5):
+        x = rng.normal(size=(T, F)) * meta.feature_std + meta.feature_mean
+        phi = float(np.degrees(np.arctan2(x[-1, col + 1], x[-1, col])))
+        xm = _reflect(x, meta.features, phi)
+        h, _, _, togo = predictor(x, y, mirror_average=True)
+        hm, _, _, togo_m = predictor(xm, y, mirror_average=True)
+        wrapped = (h + hm - 2.0 * phi + 180.0) % 360.0 - 180.0  # h' = 2φ − h
+        assert np.abs(wrapped).max() < 1e-9
+        np.testing.assert_allclose(togo, togo_m, rtol=1e-12)
+        # a window on the anchor's line (every vector along it) is its own mirror image
+        on_line = x.copy()
+        for g in ("delta", "anchor"):
+            c = 2 * list(meta.features).index(g)
+            r = np.hypot(x[:, c], x[:, c + 1])
+            on_line[:, c], on_line[:, c + 1] = r * np.cos(np.radians(phi)), r * np.sin(np.radians(phi))
+        h_line = predictor(on_line, y, mirror_average=True)[0][-1]
+        assert abs(np.sin(np.radians(h_line - phi))) < 1e-9  # along the line, one way or the other
+        lean.append(abs(np.sin(np.radians(predictor(on_line, y)[0][-1] - phi))))
+    assert max(lean) > 1e-3  # the fit alone leans to a side: the average is not a no-op
+
+
+def test_mirror_average_needs_region_free_anchor_frame_inputs():
+    predictor = Predictor(*load_weights(None, "model-paper"))
+    assert not predictor.mirrorable
+    with pytest.raises(ValueError, match="region-free"):
+        predictor(np.zeros((predictor.window, predictor.meta.n_features)), np.zeros(predictor.window), mirror_average=True)
