@@ -83,7 +83,7 @@ def bench_batch(n: int) -> dict:
 
 def bench_forward(n: int) -> dict:
     """ms per one-window prediction: the `Predictor` (the compiled kernel, with the anchor frame,
-    normalisation and unit conversions), beside PyTorch on the same network and window: eager
+    normalisation and unit conversions; alone and with the mirror average, two kernel calls), beside PyTorch on the same network and window: eager
     under inference mode, and a traced, frozen TorchScript graph (the `Predictor` before the
     kernel)."""
     import warnings
@@ -124,7 +124,8 @@ def bench_forward(n: int) -> dict:
             graph(xt, yt)
 
     out = {}
-    for key, f in (("forward_ms", lambda: p(x, y)), ("torch_eager_forward_ms", eager),
+    for key, f in (("forward_ms", lambda: p(x, y)), ("forward_mirror_average_ms", lambda: p(x, y, mirror_average=True)),
+                   ("torch_eager_forward_ms", eager),
                    ("torch_traced_forward_ms", traced)):
         for _ in range(20):
             f()
