@@ -40,7 +40,7 @@ from geomagnav.sim.routes import leg_lengths_km, min_horizontal_nt
 
 __all__ = ["FeatureBuilder", "LegRecords", "Windows", "SurveyNavigator", "window_starts", "make_windows",
            "split_missions", "data_hash", "records_from_trajectory", "observations_from_trajectory", "sample_legs", "leg_projection",
-           "anchor_frame", "to_anchor_frame", "DestinationTrack"]
+           "anchor_frame", "mirror_across", "to_anchor_frame", "DestinationTrack"]
 
 DELTA_CAP_KM = 1000.0  # |Δ| beyond this is clipped (eq 7 under an ill-conditioned or corrupted J)
 REPROBE_STEPS = 3  # steps in a row of an unexplained signature error before the re-probe across

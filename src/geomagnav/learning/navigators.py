@@ -81,8 +81,9 @@ class Predictor:
         """(headings (T,) deg, alpha diagonal (T,), beta of the last decoder step (T,), distance to
         go (T,) km, NaN for heading-trained models) for raw features ``x`` (T, F) and headings ``y``.
 
-        ``mirror_average`` (`mirrorable` models only: anchor frame, region-free inputs): the mean of the outputs for the window and
-        for its mirror image across the anchor's line, mirrored back,
+        ``mirror_average`` (`mirrorable` models only: anchor frame, region-free inputs): the mean
+        of the outputs for the window and for its mirror image across the anchor's line,
+        mirrored back,
 
             u = ½ (f(x) + M f(M x)),   M = diag(1, −1) on each (along, across) pair,
 
