@@ -16,6 +16,7 @@ from geomagnav.learning.data import (
     Windows,
     anchor_frame,
     make_windows,
+    mirror_across,
     sample_legs,
     split_missions,
     to_anchor_frame,
@@ -234,6 +235,25 @@ def test_anchor_frame_is_invariant_to_the_legs_direction_and_length():
     np.testing.assert_allclose(rho_y, 3.0 * rho_x)
     np.testing.assert_allclose(fx[0, -1, 2:4], [1.0, 0.0], atol=1e-12)  # the last anchor is the unit axis
     np.testing.assert_allclose(fx[..., 4:], X[..., 4:])  # grad is not a vector
+
+
+def test_mirror_across_is_the_anchor_frame_of_the_reflected_window():
+    rng = np.random.default_rng(1)
+    groups = ("delta", "anchor", "grad")
+    X = rng.normal(0, 100, (1, 20, 6))
+    X[..., 4:] = rng.uniform(0, 1, (1, 20, 2))
+    phi = math.atan2(X[0, -1, 3], X[0, -1, 2])
+    u = np.array([math.cos(phi), math.sin(phi)])
+    R = X.copy()
+    for c in (0, 2):  # every (north, east) vector reflected across the last anchor's line
+        v = X[..., c : c + 2]
+        R[..., c : c + 2] = 2.0 * (v @ u)[..., None] * u - v
+    fx, phi_x, _ = anchor_frame(X, groups)
+    fr, phi_r, _ = anchor_frame(R, groups)
+    np.testing.assert_allclose(phi_r, phi_x, atol=1e-9)  # the anchor lies on its own mirror line
+    np.testing.assert_allclose(mirror_across(fx, groups), fr, atol=1e-9)
+    np.testing.assert_array_equal(mirror_across(mirror_across(fx, groups), groups), fx)
+    np.testing.assert_array_equal(mirror_across(fx, groups)[..., 4:], fx[..., 4:])  # grad is not a vector
 
 
 def test_windows_that_end_during_the_probes_are_dropped_and_targets_follow_the_frame():
