@@ -254,8 +254,8 @@ class LearnedParams(NavigatorParams):
         True, description="Average the network's prediction with that for the window's mirror image "
                           "across the anchor's line, mirrored back (`Predictor.__call__`), so that it "
                           "leans to neither side of the dead-reckoned destination where nothing in "
-                          "the inputs says which; only for models whose inputs are in the anchor "
-                          "frame whose inputs are all region-free (ignored for the others).")
+                          "the inputs says which; only for models whose inputs are all region-free "
+                          "and in the anchor frame (ignored for the others).")
     approach: Literal["straight", "bend"] = Field(
         "straight",
         description="\"straight\": steer the fused heading to the end; \"bend\": from 3x to go "
