@@ -165,7 +165,9 @@ class FeatureBuilder:
     ``innovation_gate``: the track also ignores Δ_k where the estimator's innovation is loud
     (`JacobianEstimator.loud`: a field that bends, as an anomaly's does before its gradient
     exceeds the bound); ``track_spread``, ``track_rewind``: the track's ``spread`` and ``rewind``
-    (`DestinationTrack`); ``reprobe_unexplained``: once per leg, where Δ_k leaves more than this
+    (`DestinationTrack`); ``track_estimator``: another estimator, already updated with the same
+    reading, whose Δ_k and ρ_k feed the track and the re-probe rule in place of this one's (where it
+    has a Δ and is not probing; the ``delta`` feature stays this one's); ``reprobe_unexplained``: once per leg, where Δ_k leaves more than this
     share ρ of the signature error unexplained (`GradientHeadingEstimator.unexplained`) at
     `REPROBE_STEPS` regular steps in a row whose Δ_k the track accepted, each with
     |Δ_k| > `REPROBE_FAR_KM`, the estimator probes again from there (``reprobing``: the vehicle
@@ -175,7 +177,8 @@ class FeatureBuilder:
 
     def __init__(self, groups, destination: Destination, first: Observation, signature=("D", "I"),
                  restore_across: bool = False, innovation_gate: bool = False, track_spread: float | None = None,
-                 track_rewind: int = 0, reprobe_unexplained: float | None = None):
+                 track_rewind: int = 0, reprobe_unexplained: float | None = None,
+                 track_estimator: GradientHeadingEstimator | None = None):
         unknown = [g for g in groups if g not in FEATURE_GROUPS]
         if unknown:
             raise ValueError(f"unknown feature groups {unknown}")
@@ -200,6 +203,7 @@ class FeatureBuilder:
         self.regular = True  # the last gradient was a main field's (`REGULAR_GRADIENT_NT_KM`)
         self.trusted = True  # ... and its Δ agreed with the destination track
         self.reprobe_unexplained = reprobe_unexplained
+        self.track_estimator = track_estimator
         self.unexplained_steps = 0  # regular, accepted steps in a row with ρ above reprobe_unexplained
         self.reprobed = False  # the leg's one re-probe has begun
         self.reprobe_started = False
@@ -244,11 +248,16 @@ class FeatureBuilder:
         g = gradient_nt_km(self.estimator)
         delta = _capped_km(self.estimator.delta)
         self.regular = not g > REGULAR_GRADIENT_NT_KM
+        source = self.track_estimator
+        if source is None or source.delta is None or source.probing:
+            source = self.estimator
+        track_delta = _capped_km(source.delta)
         uses_rho = self.track.spread is not None or self.reprobe_unexplained is not None  # the survey: neither
-        rho = self.estimator.unexplained if uses_rho else 0.0
-        est = self.track.update(p, delta, self.regular and not (self.innovation_gate and self.estimator.jac.loud), rho)
+        rho = source.unexplained if uses_rho else 0.0
+        est = self.track.update(p, track_delta, self.regular and not (self.innovation_gate and self.estimator.jac.loud),
+                                rho)
         self.trusted = self.track.accepted
-        if self._reprobe_due(delta, rho):
+        if self._reprobe_due(track_delta, rho):
             self.estimator.reprobe()
             self.reprobed = True
             self.reprobe_started = True

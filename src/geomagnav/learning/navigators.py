@@ -232,6 +232,12 @@ class LearnedParams(NavigatorParams):
         description="Where the field turns irregular, undo the destination track's moves at "
                     "the last this many regular steps before it (an anomaly's field bends "
                     "before its gradient exceeds the main field's bound); 0: none, as in the survey.")
+    track_source: Literal["features", "theta"] = Field(
+        "theta", description="Whose eq 7 step Δ_k feeds the destination track and the mid-leg re-probe "
+                             "rule: \"theta\", θ''s (gradient_components, gradient_weighting; the "
+                             "features' Δ where θ' has none or probes); \"features\", the network "
+                             "inputs' estimator (the objective's elements under eq 8's weights), as in "
+                             "the survey. The network's delta input is the features' Δ either way.")
     reprobe_unexplained: float = Field(
         0.4, gt=0, le=1,
         description="Probe again, once per leg, where eq 7's step leaves more than this share ρ "
@@ -320,7 +326,8 @@ class _Learned(Navigator):
                                        restore_across=p.restore_across != "off",
                                        innovation_gate=p.track_innovation_gate, track_rewind=p.track_rewind,
                                        track_spread=p.track_spread if p.track_weighting == "distance" else None,
-                                       reprobe_unexplained=p.reprobe_unexplained)
+                                       reprobe_unexplained=p.reprobe_unexplained,
+                                       track_estimator=self.estimator if p.track_source == "theta" else None)
         self.x0 = self.features(first_observation)
         self.xs: deque = deque(maxlen=self.T)
         self.ys: deque = deque(maxlen=self.T)

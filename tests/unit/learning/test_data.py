@@ -397,3 +397,41 @@ def test_an_unexplained_signature_error_probes_again_once_and_mends_j_across_the
     assert all(rho > 0.4 and trusted for rho, trusted, *_ in log[k0 - 3:k0 - 1]) and log[k0 - 1][1]  # 3 in a row
     np.testing.assert_allclose(fb.estimator.jacobian, G, rtol=1e-9)  # eq 6 over the probe: J across mended
     assert all(rho < 1e-9 for rho, *_ in log[k0:]) and all(trusted for _, trusted, *_ in log[-10:])
+
+
+def test_a_track_estimator_feeds_the_destination_track_and_the_delta_feature_stays_the_builders():
+    from types import SimpleNamespace
+
+    from geomagnav.field.elements import FieldElements
+    from geomagnav.sim.observation import Destination, Observation
+
+    G = np.array([[3e-3, 1e-3], [-2e-3, 2.5e-3], [4e-3, -1.5e-3]])  # nT/m, a linear field
+    S0 = np.array([25000.0, -3000.0, 40000.0])
+
+    def fe(n, e):
+        return FieldElements(*(S0 + G @ np.array([n, e])), math.nan, math.nan, math.nan, math.nan)
+
+    dest = Destination(fe(100000.0, 200000.0), fe(0.0, 0.0), 0.02, ("Bx", "By", "Bz"), "rms")
+    other = SimpleNamespace(delta=None, probing=False, unexplained=0.0)
+    first = Observation(0, 0.0, fe(0.0, 0.0), 0.0, 0.0, math.nan, 0.0)
+    fb = FeatureBuilder(("delta", "anchor", "grad"), dest, first, ("Bx", "By"), track_estimator=other)
+    fb(first)
+    moves = [(5000.0, 0.0), (5000.0, 5000.0), (10000.0, 5000.0)]
+    branches = []
+    for k, (n, e) in enumerate(moves, 1):
+        probing = k < 3
+        other.delta, other.probing = (np.array([90000.0, 215000.0]) - (n, e)), probing  # 15 km east of it
+        x = fb(Observation(k, 0.1 * k, fe(n, e), n, e, 0.0 if k == 1 else 90.0, 5000.0))
+        if fb.estimator.delta is None:
+            continue
+        own = np.asarray(fb.estimator.delta) / 1000.0
+        np.testing.assert_allclose(own + (n / 1000.0, e / 1000.0), (100.0, 200.0), atol=1e-6)  # a linear field
+        implied = fb.track.estimate
+        branches.append(probing)
+        if probing:  # the other has no step to give: the builder's own
+            np.testing.assert_allclose(implied, (100.0, 200.0), atol=1e-6)
+        else:
+            assert fb.trusted
+            assert np.hypot(*(implied - (100.0, 200.0))) > 1.0  # moved towards the other's implied destination
+            np.testing.assert_allclose(x[:2], own, atol=1e-9)  # the network's delta input: the builder's Δ
+    assert branches == [True, False]

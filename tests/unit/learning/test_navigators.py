@@ -314,3 +314,13 @@ def test_a_re_probe_mid_leg_turns_the_vehicle_across(monkeypatch):
     assert abs(turn) == pytest.approx(90.0, abs=1e-6)  # the probe: 90° from the last move
     assert not any(calls)  # paper-clean's J explains its signature error: the rule never fires
     assert "diag_reprobe" not in _run("attention-dr", reprobe_unexplained=1.0).trajectory
+
+
+def test_the_destination_track_reads_theta_primes_step_unless_told_otherwise():
+    sc = load_scenario("paper-clean")
+    for source, expected in (("theta", True), ("features", False)):
+        nav = get_navigator("attention-dr", {**sc.method_params("attention-dr"), "track_source": source},
+                            np.random.default_rng(0))
+        run_mission(sc.spec, nav, generators=mission_generators(0))
+        assert (nav.features.track_estimator is nav.estimator) is expected
+        assert (nav.features.track_estimator is None) is not expected
