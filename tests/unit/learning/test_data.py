@@ -360,15 +360,21 @@ def test_track_rewind_undoes_the_steps_before_the_field_turns_irregular():
         assert not np.allclose(bent, straight)
 
 
-def test_an_unexplained_signature_error_probes_again_once_and_mends_j_across_the_track():
+LINEAR_J = np.array([[3e-3, 1e-3], [-2e-3, 2.5e-3], [4e-3, -1.5e-3]])  # nT/m: d(Bx, By, Bz)/d(north, east)
+
+
+def _linear_field(n, e):
+    """(Bx, By, Bz) of a linear field at (north, east) m, the other elements NaN."""
     from geomagnav.field.elements import FieldElements
+
+    s = np.array([25000.0, -3000.0, 40000.0]) + LINEAR_J @ np.array([n, e])
+    return FieldElements(*s, math.nan, math.nan, math.nan, math.nan)
+
+
+def test_an_unexplained_signature_error_probes_again_once_and_mends_j_across_the_track():
     from geomagnav.sim.observation import Destination, Observation
 
-    G = np.array([[3e-3, 1e-3], [-2e-3, 2.5e-3], [4e-3, -1.5e-3]])  # nT/m, a linear field
-    S0 = np.array([25000.0, -3000.0, 40000.0])
-
-    def fe(n, e):
-        return FieldElements(*(S0 + G @ np.array([n, e])), math.nan, math.nan, math.nan, math.nan)
+    fe = _linear_field
 
     dest = Destination(fe(50000.0, 300000.0), fe(0.0, 0.0), 0.02, ("Bx", "By", "Bz"), "rms")
     runs = {}
@@ -395,21 +401,16 @@ def test_an_unexplained_signature_error_probes_again_once_and_mends_j_across_the
     assert len(started) == 1 and log[started[0] - 1][3]  # once per leg, and the vehicle turns to probe
     k0 = started[0]
     assert all(rho > 0.4 and trusted for rho, trusted, *_ in log[k0 - 3:k0 - 1]) and log[k0 - 1][1]  # 3 in a row
-    np.testing.assert_allclose(fb.estimator.jacobian, G, rtol=1e-9)  # eq 6 over the probe: J across mended
+    np.testing.assert_allclose(fb.estimator.jacobian, LINEAR_J, rtol=1e-9)  # eq 6 over the probe: J across mended
     assert all(rho < 1e-9 for rho, *_ in log[k0:]) and all(trusted for _, trusted, *_ in log[-10:])
 
 
 def test_a_track_estimator_feeds_the_destination_track_and_the_delta_feature_stays_the_builders():
     from types import SimpleNamespace
 
-    from geomagnav.field.elements import FieldElements
     from geomagnav.sim.observation import Destination, Observation
 
-    G = np.array([[3e-3, 1e-3], [-2e-3, 2.5e-3], [4e-3, -1.5e-3]])  # nT/m, a linear field
-    S0 = np.array([25000.0, -3000.0, 40000.0])
-
-    def fe(n, e):
-        return FieldElements(*(S0 + G @ np.array([n, e])), math.nan, math.nan, math.nan, math.nan)
+    fe = _linear_field
 
     dest = Destination(fe(100000.0, 200000.0), fe(0.0, 0.0), 0.02, ("Bx", "By", "Bz"), "rms")
     other = SimpleNamespace(delta=None, probing=False, unexplained=0.0)
