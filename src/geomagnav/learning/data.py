@@ -166,9 +166,10 @@ class FeatureBuilder:
     (`JacobianEstimator.loud`: a field that bends, as an anomaly's does before its gradient
     exceeds the bound); ``track_spread``, ``track_rewind``: the track's ``spread`` and ``rewind``
     (`DestinationTrack`); ``track_estimator``: another estimator, already updated with the same
-    reading, whose Δ_k and ρ_k feed the track and the re-probe rule in place of this one's (where it
-    has a Δ and is not probing; the ``delta`` feature stays this one's); ``reprobe_unexplained``: once per leg, where Δ_k leaves more than this
-    share ρ of the signature error unexplained (`GradientHeadingEstimator.unexplained`) at
+    reading, whose Δ_k and ρ_k feed the track and the re-probe rule in place of this one's (where
+    it has a Δ and is not probing; the ``delta`` feature stays this one's);
+    ``reprobe_unexplained``: once per leg, where Δ_k leaves more than this share ρ of the
+    signature error unexplained (`GradientHeadingEstimator.unexplained`) at
     `REPROBE_STEPS` regular steps in a row whose Δ_k the track accepted, each with
     |Δ_k| > `REPROBE_FAR_KM`, the estimator probes again from there (``reprobing``: the vehicle
     should steer its probe heading ``estimator.theta``; ``reprobe_started``: this step began it).
