@@ -83,9 +83,9 @@ def bench_batch(n: int) -> dict:
 
 def bench_forward(n: int) -> dict:
     """ms per one-window prediction: the `Predictor` (the compiled kernel, with the anchor frame,
-    normalisation and unit conversions; alone and with the mirror average, two kernel calls), beside PyTorch on the same network and window: eager
-    under inference mode, and a traced, frozen TorchScript graph (the `Predictor` before the
-    kernel)."""
+    normalisation and unit conversions; alone and with the mirror average, two kernel calls),
+    beside PyTorch on the same network and window: eager under inference mode, and a traced,
+    frozen TorchScript graph (the `Predictor` before the kernel)."""
     import warnings
 
     import torch

@@ -42,6 +42,7 @@ __all__ = ["FeatureBuilder", "LegRecords", "Windows", "SurveyNavigator", "window
            "split_missions", "data_hash", "records_from_trajectory", "observations_from_trajectory", "sample_legs", "leg_projection",
            "anchor_frame", "mirror_across", "to_anchor_frame", "DestinationTrack"]
 
+ANCHOR_VECTORS = ("delta", "anchor")  # the (north, east) km groups that the anchor frame rotates
 DELTA_CAP_KM = 1000.0  # |Δ| beyond this is clipped (eq 7 under an ill-conditioned or corrupted J)
 REPROBE_STEPS = 3  # steps in a row of an unexplained signature error before the re-probe across
 REPROBE_FAR_KM = 40.0  # ... each with |Δ| beyond this (nearer, noise alone leaves much of e unexplained)
@@ -349,7 +350,7 @@ def anchor_frame(X: np.ndarray, groups) -> tuple[np.ndarray, np.ndarray, np.ndar
     phi = np.arctan2(a[:, 1], a[:, 0])
     c, s, inv = np.cos(phi)[:, None], np.sin(phi)[:, None], 1.0 / rho[:, None]
     out = np.array(X, dtype=float, copy=True)
-    for g in ("delta", "anchor"):
+    for g in ANCHOR_VECTORS:
         if g in col:
             n, e = X[..., col[g]], X[..., col[g] + 1]
             out[..., col[g]] = (n * c + e * s) * inv
@@ -363,7 +364,7 @@ def mirror_across(X: np.ndarray, groups) -> np.ndarray:
     scalars, are unchanged."""
     col = {g: 2 * i for i, g in enumerate(groups)}
     out = np.array(X, dtype=float, copy=True)
-    for g in ("delta", "anchor"):
+    for g in ANCHOR_VECTORS:
         if g in col:
             out[..., col[g] + 1] *= -1.0
     return out
