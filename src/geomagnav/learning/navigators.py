@@ -256,6 +256,13 @@ class LearnedParams(NavigatorParams):
                           "only with restore_across = \"both\", whose re-probe of θ' ends the hold "
                           "once the field along the track is regular, and only for models with "
                           "region-free inputs, which keep the track.")
+    refute_estimate: bool = Field(
+        True, description="Where the trust gate has closed (η = 0) and the network's predicted distance "
+                          "to go is under the last move, the vehicle has reached the destination track's "
+                          "P̂ without meeting the destination's signature: P̂ is wrong, and the network, "
+                          "which steers towards it, points back. θ' steers (η = 1) from there until the "
+                          "track accepts a Δ again; false: the network steers (only models with a "
+                          "displacement target predict a distance to go).")
     mirror_average: bool = Field(
         True, description="Average the network's prediction with that for the window's mirror image "
                           "across the anchor's line, mirrored back (`Predictor.__call__`), so that it "
@@ -321,6 +328,7 @@ class _Learned(Navigator):
                                                       restore_across=p.restore_across == "both",
                                                       weighting=p.gradient_weighting)
         self.estimator.reset(destination)
+        self.refuted = False  # the leg's P̂ was reached without the signature (`refute_estimate`)
         self.bend = _Bend(destination, self.params) if self.params.approach == "bend" else None
         self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature,
                                        restore_across=p.restore_across != "off",
@@ -376,6 +384,7 @@ class _Learned(Navigator):
         """Algorithm 1's heading for ``observation``: the probes, then eq 35's fusion."""
         theta_c = self.estimator.update(observation)  # θ', eq 5-7 (probes first)
         x = self.features(observation)
+        self.refuted = self.refuted and not self.features.trusted
         if observation.k >= 1:
             self.xs.append(x)
             self.ys.append(observation.last_heading_deg)
@@ -398,7 +407,13 @@ class _Learned(Navigator):
         elif self.params.fixed_eta is not None:
             eta = self.params.fixed_eta
         elif self.params.trust_gate and self.use_network and not self.features.trusted:
-            eta = 0.0  # Δ is no main field's, or disagrees with the dead-reckoned destination: θ' means nothing
+            # Δ is no main field's, or disagrees with the dead-reckoned destination: θ' means nothing,
+            # unless the vehicle has reached P̂ without the signature: then P̂ means less
+            self.refuted = self.refuted or (self.params.refute_estimate
+                                            and diag.get("togo_km", math.nan) < observation.last_distance_m / 1000.0)
+            eta = 1.0 if self.refuted else 0.0
+            if self.refuted:
+                diag["refuted"] = 1.0
         elif len(self.xs) < self.params.warmup_steps:
             eta = 1.0  # the padded window's first records: θ' steers
         else:

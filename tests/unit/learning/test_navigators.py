@@ -324,3 +324,18 @@ def test_the_destination_track_reads_theta_primes_step_unless_told_otherwise():
         run_mission(sc.spec, nav, generators=mission_generators(0))
         assert (nav.features.track_estimator is nav.estimator) is expected
         assert (nav.features.track_estimator is None) is not expected
+
+
+def test_theta_prime_steers_from_a_refuted_destination_estimate_until_the_track_accepts_again():
+    t = _run("attention-dr", "paper-anomaly").trajectory
+    refuted = np.nan_to_num(t["diag_refuted"]) == 1.0
+    k = np.flatnonzero(refuted)
+    assert k.size >= 2 and np.all(np.diff(k) == 1)  # one run, begun where the network said "there"
+    assert t["diag_togo_km"][k[0]] < t["distance_m"][k[0] - 1] / 1000.0
+    np.testing.assert_array_equal(t["diag_eta"][k], 1.0)
+    np.testing.assert_allclose(t["heading_cmd"][k], t["diag_theta_calc"][k])
+    assert t["diag_eta"][k[0] - 1] == 0.0  # the trust gate had closed
+    off = _run("attention-dr", "paper-anomaly", refute_estimate=False).trajectory
+    assert "diag_refuted" not in off
+    np.testing.assert_allclose(off["heading_cmd"][k[0]], off["diag_theta_pred"][k[0]])  # the network, back to P̂
+    assert abs(wrap180(off["heading_cmd"][k[0]] - off["heading_cmd"][k[0] - 1])) > 90.0
