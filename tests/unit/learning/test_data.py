@@ -22,6 +22,7 @@ from geomagnav.learning.data import (
     to_anchor_frame,
     window_starts,
 )
+from helpers.geometry import reflect_across
 
 
 def _legs(n=4, length=(70, 45, 90, 41), F=2):
@@ -242,12 +243,7 @@ def test_mirror_across_is_the_anchor_frame_of_the_reflected_window():
     groups = ("delta", "anchor", "grad")
     X = rng.normal(0, 100, (1, 20, 6))
     X[..., 4:] = rng.uniform(0, 1, (1, 20, 2))
-    phi = math.atan2(X[0, -1, 3], X[0, -1, 2])
-    u = np.array([math.cos(phi), math.sin(phi)])
-    R = X.copy()
-    for c in (0, 2):  # every (north, east) vector reflected across the last anchor's line
-        v = X[..., c : c + 2]
-        R[..., c : c + 2] = 2.0 * (v @ u)[..., None] * u - v
+    R = reflect_across(X, groups, math.degrees(math.atan2(X[0, -1, 3], X[0, -1, 2])))  # across the last anchor's line
     fx, phi_x, _ = anchor_frame(X, groups)
     fr, phi_r, _ = anchor_frame(R, groups)
     np.testing.assert_allclose(phi_r, phi_x, atol=1e-9)  # the anchor lies on its own mirror line

@@ -5,10 +5,11 @@ import pytest
 import torch
 
 from geomagnav.learning import _ta_lstm_kernel as kernel
-from geomagnav.learning.data import anchor_frame
+from geomagnav.learning.data import ANCHOR_VECTORS, anchor_frame
 from geomagnav.learning.io import load_model, load_weights
 from geomagnav.learning.navigators import Predictor
 from geomagnav.learning.ta_lstm import TALSTM, headings_to_unit
+from helpers.geometry import reflect_across
 
 
 def _window(rng, T, F):
@@ -80,17 +81,6 @@ def test_numpy_weights_are_the_torch_models(stem):
         np.testing.assert_array_equal(a, b)
 
 
-def _reflect(x, groups, phi_deg):
-    """Raw (north, east) windows reflected across the line at bearing ``phi_deg``."""
-    u = np.array([np.cos(np.radians(phi_deg)), np.sin(np.radians(phi_deg))])
-    col = {g: 2 * i for i, g in enumerate(groups)}
-    out = x.copy()
-    for g in ("delta", "anchor"):
-        v = x[:, col[g] : col[g] + 2]
-        out[:, col[g] : col[g] + 2] = 2.0 * (v @ u)[:, None] * u - v
-    return out
-
-
 @pytest.mark.parametrize("stem", ["model", "model-no-attention"])
 def test_mirror_average_is_mirror_equivariant_and_the_plain_network_is_not(stem):
     predictor = Predictor(*load_weights(None, stem))
@@ -104,7 +94,7 @@ def test_mirror_average_is_mirror_equivariant_and_the_plain_network_is_not(stem)
     for _ in range(5):
         x = rng.normal(size=(T, F)) * meta.feature_std + meta.feature_mean
         phi = float(np.degrees(np.arctan2(x[-1, col + 1], x[-1, col])))
-        xm = _reflect(x, meta.features, phi)
+        xm = reflect_across(x, meta.features, phi)
         h, _, _, togo = predictor(x, y, mirror_average=True)
         hm, _, _, togo_m = predictor(xm, y, mirror_average=True)
         wrapped = (h + hm - 2.0 * phi + 180.0) % 360.0 - 180.0  # h' = 2φ − h
@@ -112,7 +102,7 @@ def test_mirror_average_is_mirror_equivariant_and_the_plain_network_is_not(stem)
         np.testing.assert_allclose(togo, togo_m, rtol=1e-12)
         # a window on the anchor's line (every vector along it) is its own mirror image
         on_line = x.copy()
-        for g in ("delta", "anchor"):
+        for g in ANCHOR_VECTORS:
             c = 2 * list(meta.features).index(g)
             r = np.hypot(x[:, c], x[:, c + 1])
             on_line[:, c], on_line[:, c + 1] = r * np.cos(np.radians(phi)), r * np.sin(np.radians(phi))
