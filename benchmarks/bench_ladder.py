@@ -84,7 +84,8 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
     off = {"restore_across": "off", "hold_until_regular": False, "track_innovation_gate": False,  # in flight, in
            "track_weighting": "constant", "track_rewind": 0, "reprobe_unexplained": 1.0,  # the order the last
            "gradient_components": BROYDEN["gradient_components"], "gradient_weighting": "objective",  # rungs add
-           "mirror_average": False, "track_source": "features", "refute_estimate": False}  # them
+           "mirror_average": False, "track_source": "features", "refute_estimate": False,  # them
+           "rewarm_after_hold": False}
     learned = {k: v for k, v in broyden.items() if k != "model"} | {"trust_gate": False, "warmup_steps": 0} | off
     return [
         ("as printed (eq 18-22 inputs, heading target, (D, I) secant θ', window prediction, eq 34 two-sided)",
@@ -116,7 +117,8 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
         "+ the network's prediction averaged with its mirror image's across the anchor's line",
         "+ the destination track fed by θ''s Δ instead of the features'",
         "+ θ' steers from a P̂ reached without the destination's signature until the track accepts Δ again "
-        "(in flight) = attention-dr"))]
+        "(in flight)",
+        "+ θ' steers the first 5 records after a hold, as at a leg's start (in flight) = attention-dr"))]
 
 
 def _fly(job):

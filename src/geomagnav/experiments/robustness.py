@@ -86,7 +86,7 @@ from geomagnav.experiments.stats import as_float, success_rate, summarize
 from geomagnav.experiments.executor import Task, check_backend, resolve_mission, run_tasks
 from geomagnav.experiments.tables import Table, method_label
 from geomagnav.field.anomalies import HOURS_PER_YEAR
-from geomagnav.sim.diagnosis import REASONS, reason_of
+from geomagnav.sim.diagnosis import ANOMALY_NT, REASONS, reason_of
 
 REGION_LAT = (20.0, 30.0)
 REGION_LON = (130.0, 140.0)
@@ -96,6 +96,7 @@ WORLD_METHODS = (*DEFAULT_METHODS, "oracle")
 REGION_SETS = ("paper", "world")
 REPORT_WORLD_MISSIONS = 14  # two per region in `geomagnav reproduce`'s report
 WITH_ANOMALIES = "with anomalies"  # the by-region table's row over the missions that carry made-up ones
+PLACEMENTS = ("at the start", "at the destination", "on the way only", "none")  # `anomaly_placement`
 
 Box = tuple[float, float, float, float]  # lat_min, lat_max, lon_min, lon_max (deg, lon in -180..180)
 # Open-ocean boxes per region: no land and no island inside (see the module docstring).
@@ -164,6 +165,27 @@ def truth_group(doc: dict[str, Any]) -> str:
     """"training field" when a mission flies WMM2020 at 2021.0, else "other model/epoch"."""
     same = (doc["field"]["model"], doc["mission"]["epoch"]) == TRAINING_FIELD
     return "training field" if same else "other model/epoch"
+
+
+def anomaly_placement(doc: dict[str, Any]) -> str:
+    """Where mission ``doc``'s made-up anomalies sit: `PLACEMENTS`' "at the start" where, at sea
+    level at the mission's epoch, they depart from the main field by more than the diagnosis's
+    `ANOMALY_NT` at the start (wherever else they do); "at the destination" where they do so at
+    the last waypoint and not at the start; "on the way only" where they do neither (a storm,
+    which begins after the start, is on the way); "none" without any (the real crust aside)."""
+    from geomagnav.field import GeomagneticField, anomalies_from_config, get_model
+
+    made_up = [a for a in doc["anomaly"] if a["type"] != "crust"]
+    if not made_up:
+        return PLACEMENTS[3]
+    start, end = doc["mission"]["start"], doc["mission"]["waypoints"][-1]
+    epoch = doc["mission"]["epoch"]
+    model = get_model(doc["field"]["model"])
+    field = GeomagneticField(model, anomalies_from_config(made_up, epoch))  # induced dipoles follow the main field
+    at = ([start["lat"], end["lat"]], [start["lon"], end["lon"]], 0.0, epoch)
+    delta = np.asarray(field.xyz(*at), dtype=float) - np.asarray(model.xyz(*at), dtype=float)
+    at_start, at_end = np.linalg.norm(delta, axis=0) > ANOMALY_NT
+    return PLACEMENTS[0] if at_start else PLACEMENTS[1] if at_end else PLACEMENTS[2]
 
 
 def route_ok(a, b, region: str, model, epoch: float) -> dict[str, Any] | None:
@@ -352,6 +374,12 @@ def _median_cell(values: Sequence[float], digits: int = 3) -> str:
     return f"{np.median(finite):.{digits}f}" if finite else "—"
 
 
+PLACEMENT_NOTE = (f"Anomalies at the start: the made-up anomalies depart from the main field by more "
+                  f"than {ANOMALY_NT:.0f} nT at the start (sea level, the mission's epoch), wherever "
+                  f"else they do; at the destination: there and not at the start; on the way only: "
+                  f"at neither (a storm, which begins after the start, is on the way); none: no "
+                  f"made-up anomalies.")
+
 CRUST_NOTE = ("Real crust: NOAA's WMMHR2025 degrees 16-133 added to every mission's main field; "
               "the control keeps it (part of the real field) and removes only the made-up "
               "anomalies, so \"without anomalies\" means without those.")
@@ -396,9 +424,10 @@ def robustness_table(results: dict[str, list[dict[str, Any]]], straight: Sequenc
 
 def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[float],
                  docs: Sequence[dict[str, Any]], control: dict[str, list[dict[str, Any]]] | None = None,
-                 name: str = "robustness-world") -> tuple[Table, Table]:
-    """Two tables over world missions ``docs``: per region and method (then every region), and
-    per truth-field group and method; cells as `robustness_table`'s, medians for the ratio.
+                 name: str = "robustness-world") -> tuple[Table, Table, Table]:
+    """Three tables over world missions ``docs``: per region and method (then every region), per
+    truth-field group and method, and per placement of the anomalies (`anomaly_placement`) and
+    method; cells as `robustness_table`'s, medians for the ratio.
     Missions with the real crust (`with_crust`) add a note; "without anomalies" counts the
     made-up ones only."""
     repeats = _repeats(results, len(docs))
@@ -442,7 +471,11 @@ def world_tables(results: dict[str, list[dict[str, Any]]], straight: Sequence[fl
     by_field = Table(f"{name}-fields", "World robustness: per truth field (main-field model and epoch)"
                      + _crust_title(crust), ("Truth field", *header),
                      rows(groups, ["training field", "other model/epoch"]), notes)
-    return by_region, by_field
+    placement = _tile([anomaly_placement(d) for d in docs], runs)
+    by_placement = Table(f"{name}-placement", "World robustness: per placement of the anomalies"
+                         + _crust_title(crust), ("Anomalies", *header), rows(placement, PLACEMENTS),
+                         (PLACEMENT_NOTE, *notes))
+    return by_region, by_field, by_placement
 
 
 def why_table(results: dict[str, list[dict[str, Any]]], name: str, title: str,
@@ -613,9 +646,10 @@ def run_robustness(out: str | Path, missions: int = 100, seed: int = 0,
                    crust: bool = False, repeats: int = 1) -> tuple[list[Table], Path]:
     """Write the missions, fly every method on each (and, with ``control``, on the same missions
     without their made-up anomalies), and write the tables and the figure: ``robustness.*`` for
-    the paper's region, ``robustness-world.*`` and ``robustness-world-fields.*`` for ``world``;
-    with ``crust`` (every mission over the real crust, `with_crust`) ``robustness-crust.*``,
-    ``robustness-world-crust.*`` and ``robustness-world-crust-fields.*``; each with its
+    the paper's region, ``robustness-world.*``, ``robustness-world-fields.*`` and
+    ``robustness-world-placement.*`` for ``world``; with ``crust`` (every mission over the real
+    crust, `with_crust`) ``robustness-crust.*`` and ``robustness-world-crust[-fields,
+    -placement].*``; each with its
     ``-why`` table (`why_table`). ``repeats``: runs per mission, each with its own noise (`fly`)."""
     from geomagnav.experiments.reproduce import LEARNED, ensure_model
 
@@ -654,8 +688,8 @@ def world_report(root: Path, missions: int, seed: int, methods: Sequence[str], m
                  scheduler: str | None = None, progress: bool = True) -> tuple[list[Table], list[Any]]:
     """The world robustness section of ``geomagnav reproduce``: ``missions`` world missions flown
     by the `WORLD_METHODS` among ``methods`` (without the controls, which would double its time),
-    into ``root`` (missions/, runs/, tables/, figures/); returns its three tables (per region, per
-    truth field, why the failures failed) and one figure (`report.Figure`)."""
+    into ``root`` (missions/, runs/, tables/, figures/); returns its four tables (per region, per
+    truth field, per placement of the anomalies, why the failures failed) and one figure (`report.Figure`)."""
     from geomagnav.experiments.report import Figure
 
     chosen = [m for m in WORLD_METHODS if m in methods]

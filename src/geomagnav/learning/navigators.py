@@ -204,7 +204,8 @@ class LearnedParams(NavigatorParams):
         description="η = 1 (θ' steers) while the network has fewer than this many records in its "
                     "window, unless the trust gate says the field is not regular: a network that "
                     "predicts from a front-padded window is least accurate there, and eq 34 would "
-                    "read its disagreement as an anomaly (0: eq 34 from the first prediction).")
+                    "read its disagreement as an anomaly (0: eq 34 from the first prediction); again "
+                    "where a hold ends (rewarm_after_hold).")
     trust_gate: bool = Field(
         True, description="η = 0 (the network steers) at a step whose Δ the destination track did "
                           "not accept: a gradient above the main field's, or a Δ that disagrees "
@@ -256,6 +257,11 @@ class LearnedParams(NavigatorParams):
                           "only with restore_across = \"both\", whose re-probe of θ' ends the hold "
                           "once the field along the track is regular, and only for models with "
                           "region-free inputs, which keep the track.")
+    rewarm_after_hold: bool = Field(
+        True, description="Where a hold (hold_until_regular) ends, θ' steers again (η = 1) for the next "
+                          "warmup_steps records, as at the start of a leg: the network's window still holds "
+                          "the anomaly's records, and eq 34 reads its disagreement with θ' there as an "
+                          "anomaly; false: eq 34 from the hold's end.")
     refute_estimate: bool = Field(
         True, description="Where the trust gate has closed (η = 0) and the network's predicted distance "
                           "to go is under the last move, the vehicle has reached the destination track's "
@@ -329,6 +335,8 @@ class _Learned(Navigator):
                                                       weighting=p.gradient_weighting)
         self.estimator.reset(destination)
         self.refuted = False  # the leg's P̂ was reached without the signature (`refute_estimate`)
+        self.held = False  # the hold is acting (`hold_until_regular`)
+        self.warm_from = 0  # records before the warm-up: 0, or those at a hold's end (`rewarm_after_hold`)
         self.bend = _Bend(destination, self.params) if self.params.approach == "bend" else None
         self.features = FeatureBuilder(self.predictor.meta.features, destination, first_observation, self.predictor.signature,
                                        restore_across=p.restore_across != "off",
@@ -377,6 +385,7 @@ class _Learned(Navigator):
         if self.holds and f.unanchored and not self.estimator.probing and math.isfinite(observation.last_heading_deg):
             # the features' estimator probing again (θ''s, with other settings, may not): its probe turn
             theta = f.estimator.theta if f.estimator.probing else observation.last_heading_deg
+            self.held = True
             return Command(theta, diagnostics={**command.diagnostics, "hold": 1.0})
         return command
 
@@ -388,6 +397,9 @@ class _Learned(Navigator):
         if observation.k >= 1:
             self.xs.append(x)
             self.ys.append(observation.last_heading_deg)
+        if self.held and not self.features.unanchored:
+            self.held = False  # the hold has ended: the network's window holds the anomaly's records
+            self.warm_from = len(self.xs) if self.params.rewarm_after_hold else 0
         if self.features.reprobe_started:
             self.estimator.reprobe()  # θ''s J is the same probes' across the track
         if self.features.reprobing:
@@ -414,8 +426,8 @@ class _Learned(Navigator):
             eta = 1.0 if self.refuted else 0.0
             if self.refuted:
                 diag["refuted"] = 1.0
-        elif len(self.xs) < self.params.warmup_steps:
-            eta = 1.0  # the padded window's first records: θ' steers
+        elif len(self.xs) - self.warm_from < self.params.warmup_steps:
+            eta = 1.0  # the leg's first records (a padded window), or a hold's: θ' steers
         else:
             eta = anomaly_weight(error, self.error_model, diag.get("togo_km", math.nan))  # eq 34
         theta = fuse_headings(theta_c, theta_p, eta)  # eq 35

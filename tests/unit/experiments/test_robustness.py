@@ -25,10 +25,12 @@ from geomagnav.experiments.robustness import (
     ISLANDS,
     LEG_KM,
     OTHER_FIELDS,
+    PLACEMENTS,
     REPEAT_SEED_STRIDE,
     WITH_ANOMALIES,
     WORLD_REGIONS,
     ZONE_HALF_WIDTH_DEG,
+    anomaly_placement,
     crust_anomaly,
     has_made_up_anomalies,
     mission_docs,
@@ -143,6 +145,32 @@ def test_an_anomaly_on_the_start_or_destination_exceeds_100_nt_there(tmp_path, d
     assert found >= 5
 
 
+def test_the_placement_of_a_missions_anomalies_is_where_they_exceed_100_nt(docs):
+    start, end = docs[0]["mission"]["start"], docs[0]["mission"]["waypoints"][-1]
+    far = {"lat": start["lat"] + 0.5 * (end["lat"] - start["lat"]), "lon": start["lon"] + 0.5 * (end["lon"] - start["lon"])}
+
+    def dipole(at, moment):
+        return {"type": "dipole", "lat": at["lat"], "lon": at["lon"], "seafloor_depth_m": 3000.0,
+                "burial_depth_m": 1000.0, "moment": moment}
+
+    storm = {"type": "external", "amplitude": [-300.0, 0.0, 0.0], "onset": docs[0]["mission"]["epoch"] + 1e-4}
+    big, small = 4e11, 1e9  # hundreds of nT 4 km above the source; a fraction of one
+    placed = {
+        "at the start": [dipole(start, big), dipole(end, big)],
+        "at the destination": [dipole(end, big), storm],
+        "on the way only": [dipole(far, big), dipole(start, small), storm],
+        "none": [crust_anomaly()],
+    }
+    for where, anomalies in placed.items():
+        assert anomaly_placement({**docs[0], "anomaly": anomalies}) == where
+    assert anomaly_placement({**docs[0], "anomaly": []}) == "none"
+    assert set(placed) == set(PLACEMENTS)
+    recs = [{"reached": True, "distance_km": 200.0 + 10 * i, "miss_km": 1.0} for i in range(4)]
+    table = world_tables({"oracle": recs}, [200.0] * 4, [{**docs[0], "anomaly": a} for a in placed.values()],
+                         None, "w")[2]
+    assert [(r[0], r[2], r[4]) for r in table.rows] == [(w, "1", f"{1 + i / 20:.3f}") for i, w in enumerate(PLACEMENTS)]
+
+
 def test_missions_are_seeded_per_index_and_seed():
     a = world_mission(9, 4)
     assert a == world_mission(9, 4) and a["seed"] == 13
@@ -155,7 +183,9 @@ def test_missions_are_seeded_per_index_and_seed():
 def test_tiny_world_benchmark_writes_region_and_truth_field_tables(tmp_path):
     tables, fig = run_robustness(tmp_path, missions=7, methods=("gradient-2d", "oracle"),
                                  backend="serial", progress=False, regions="world")
-    by_region, by_field, why = tables
+    by_region, by_field, by_placement, why = tables
+    assert by_placement.name == "robustness-world-placement"
+    assert {r[0] for r in by_placement.rows} <= set(PLACEMENTS)
     assert why.name == "robustness-world-why" and [r[1] for r in why.rows] == ["2-D approach", "Oracle (truth)"] * 2
     assert fig.name == "robustness-world.png" and fig.read_bytes().startswith(PNG)
     assert [r[0] for r in by_region.rows] == [r for r in [*WORLD_REGIONS, "all", WITH_ANOMALIES] for _ in range(2)]
@@ -175,7 +205,9 @@ def test_tiny_world_benchmark_writes_region_and_truth_field_tables(tmp_path):
 def test_repeats_fly_each_mission_with_its_own_noise_seeds_and_count_runs(tmp_path):
     tables, fig = run_robustness(tmp_path, missions=7, methods=("oracle",), backend="serial",
                                  progress=False, regions="world", control=False, repeats=2)
-    by_region, by_field, why = tables
+    by_region, by_field, by_placement, why = tables
+    assert by_placement.name == "robustness-world-placement"
+    assert {r[0] for r in by_placement.rows} <= set(PLACEMENTS)
     assert by_region.header[2] == "Runs" and all(r[2] == "2" for r in by_region.rows[:-2])
     assert by_region.rows[-2][2] == "14" and why.rows[0][2].endswith("/14")
     assert any("flown 2 times" in n for n in by_region.notes)
@@ -195,11 +227,11 @@ def test_world_missions_over_the_crust_pair_with_the_plain_ones(docs):
             {k: v for k, v in plain.items() if k not in ("name", "description", "anomaly")}
     rec = {"reached": True, "distance_km": 200.0, "miss_km": 1.0}
     results = {"oracle": [rec] * 7}
-    by_region, _ = world_tables(results, [190.0] * 7, crusted, results, "w")
+    by_region, *_ = world_tables(results, [190.0] * 7, crusted, results, "w")
     clean = sum(not d["anomaly"] for d in docs[:7])
     assert CRUST_NOTE in by_region.notes and f"7 missions, {clean} of them without anomalies" in by_region.notes[0]
     assert "(crust kept)" in by_region.header[-1] and "real crust" in by_region.title
-    plain_table, _ = world_tables(results, [190.0] * 7, docs[:7], results, "w")
+    plain_table, *_ = world_tables(results, [190.0] * 7, docs[:7], results, "w")
     assert CRUST_NOTE not in plain_table.notes and "(crust kept)" not in plain_table.header[-1]
 
 
@@ -288,7 +320,7 @@ def test_the_with_anomalies_row_counts_only_the_missions_that_carry_made_up_ones
     made_up = [has_made_up_anomalies(d) for d in crusted]
     assert made_up == [bool(d["anomaly"]) for d in docs[:7]] and any(made_up) and not all(made_up)
     recs = [{"reached": m, "distance_km": 300.0 if m else 200.0, "miss_km": 1.0} for m in made_up]
-    by_region, _ = world_tables({"oracle": recs}, [200.0] * 7, crusted, None, "w")
+    by_region, *_ = world_tables({"oracle": recs}, [200.0] * 7, crusted, None, "w")
     row = by_region.rows[-1]
     assert row[0] == WITH_ANOMALIES and row[2] == str(sum(made_up))
     assert row[3].startswith("100.0%") and row[4] == "1.500"

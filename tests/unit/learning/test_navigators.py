@@ -274,7 +274,7 @@ def test_flight_does_not_import_torch(method):
     assert int(out[0]) > 0 and out[1] == "False"
 
 
-def test_a_leg_that_starts_inside_an_anomaly_holds_its_course_until_the_field_is_regular(tmp_path):
+def test_a_leg_that_starts_inside_an_anomaly_holds_its_course_until_the_field_is_regular_then_warms_up(tmp_path):
     from importlib.resources import files
 
     text = (files("geomagnav") / "scenarios" / "paper-clean.toml").read_text()
@@ -286,6 +286,11 @@ def test_a_leg_that_starts_inside_an_anomaly_holds_its_course_until_the_field_is
     k = np.flatnonzero(hold)
     assert k.size >= 3 and k[0] == 2  # from the end of the probes
     np.testing.assert_allclose(held["heading_cmd"][k], held["heading_cmd"][1])  # the last probe's heading
+    after = np.flatnonzero(np.isfinite(held["diag_eta"][k[-1] + 1:]))[:3] + k[-1] + 1  # the network's first steps
+    assert np.all(held["diag_eta"][after] == 1.0)  # θ' steers them, as at a leg's start (rewarm_after_hold)
+    np.testing.assert_allclose(held["heading_cmd"][after], held["diag_theta_calc"][after])
+    cold = _run("attention-dr", path, rewarm_after_hold=False).trajectory  # eq 34 reads the hold's disagreement
+    assert cold["diag_eta"][after[0]] < 0.5 and "diag_hold" in cold  # as an anomaly: the network steers
     free = _run("attention-dr", path, hold_until_regular=False).trajectory
     assert "diag_hold" not in free and not np.allclose(free["heading_cmd"][k], free["heading_cmd"][1])
     for restore in ("off", "features"):  # θ' never probes again, so a hold would never end: none
