@@ -37,7 +37,7 @@ def test_reproduce_writes_every_table_and_figure_and_resumes(tmp_path, small_mod
     first = reproduce(out, runs=3, seeds=2, model=small_model, extras=False, workers=2,
                       progress=False, world_missions=2, crust_seeds=1)
     tables = ["targets", "table1", "table2", "table1-seeds", "table2-seeds", "multi",
-              "world-robustness", "world-robustness-fields", "world-robustness-why", "crust", "crust-gradients"]
+              "world-robustness", "world-robustness-fields", "world-robustness-placement", "world-robustness-why", "crust", "crust-gradients"]
     names = {p.name for p in (out / "tables").iterdir()}
     assert names == {f"{t}.{e}" for t in tables for e in ("md", "csv")}
     fig_ids = [f.id for f in first.figures]

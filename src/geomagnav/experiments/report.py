@@ -80,7 +80,7 @@ SECTIONS: tuple[tuple[str, str, tuple[str, ...], tuple[str, ...]], ...] = (
      ("table2", "table2-seeds"), ("fig9", "fig10", "fig11", "attention-paper-anomaly")),
     ("sec-4-3", "§4.3: multi-destination navigation (paper-multi)", ("multi",), ("fig12", "fig13")),
     ("sec-world", "Beyond the paper: world robustness",
-     ("world-robustness", "world-robustness-fields"), ("world-robustness",)),
+     ("world-robustness", "world-robustness-fields", "world-robustness-placement"), ("world-robustness",)),
     ("sec-crust", "Beyond the paper: the real crust (WMMHR2025)",
      ("crust", "crust-gradients"), ("crust-gradients",)),
 )
