@@ -7,11 +7,13 @@ with TOML values, ``--set methods.broyden.damping=0.1`` (repeat the option for m
 Each row gives the runs reached in each arm, those reached in one arm only, and McNemar's exact
 p-value, then, over the runs both arms reached, the median km over the straight line in each, how
 many runs the second arm flew shorter and longer, and Wilcoxon's signed-rank p-value; with
-several seeds, a last block pools them. ``--by-region`` adds a block per ocean region, every
-seed pooled.
+several seeds, a last block pools them. ``--by-region`` adds a block per ocean region, and
+``--by-placement`` one per placement of the anomalies (at the start, at the destination, on the
+way only, none: `geomagnav.experiments.robustness.anomaly_placement`), every seed pooled.
 
 Run:  .venv/bin/python benchmarks/bench_paired.py --set KEY=VALUE [--base KEY=VALUE]
       [--seeds 0,1000] [--missions 100] [--repeats 5] [--methods broyden] [--workers 2] [--by-region]
+      [--by-placement]
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import tomllib
 from typing import Any
 
 from geomagnav.experiments.paired import fly_paired, header, paired_rows, seed_rows
+from geomagnav.experiments.robustness import PLACEMENTS
 
 
 def overrides(items: list[str]) -> dict[str, Any]:
@@ -50,6 +53,8 @@ def main() -> None:
     ap.add_argument("--methods", default="broyden")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--by-region", action="store_true", help="also a block per region, the seeds pooled")
+    ap.add_argument("--by-placement", action="store_true",
+                    help="also a block per placement of the anomalies (start, destination, on the way only), the seeds pooled")
     a = ap.parse_args()
     first, second = overrides(a.base), overrides(a.set)
     if not second:
@@ -66,6 +71,11 @@ def main() -> None:
         print(header("region (seeds pooled)"))
         for region, pairs in res.by_region.items():
             print("\n".join(paired_rows(region, pairs)))
+    if a.by_placement:
+        print(header("anomalies (seeds pooled)"))
+        for placement in PLACEMENTS:
+            if placement in res.by_placement:
+                print("\n".join(paired_rows(placement, res.by_placement[placement])))
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ from typing import Any
 from tqdm.auto import tqdm
 
 from geomagnav.core.workers import process_pool
-from geomagnav.experiments.robustness import REPEAT_SEED_STRIDE, mission_region, write_missions
+from geomagnav.experiments.robustness import REPEAT_SEED_STRIDE, anomaly_placement, mission_region, write_missions
 from geomagnav.experiments.stats import paired_ratio, paired_success
 
 __all__ = ["PairedResults", "fly_paired", "header", "paired_rows", "seed_rows"]
@@ -36,11 +36,13 @@ Pairs = dict[tuple[str, str], list[tuple[Run, Run]]]  # (method, kind) → [(fir
 
 @dataclass(frozen=True, slots=True)
 class PairedResults:
-    """Runs of both arms by world seed and, pooled over the seeds, by region (`mission_region`);
+    """Runs of both arms by world seed and, pooled over the seeds, by region (`mission_region`)
+    and by where the mission file's anomalies sit (`anomaly_placement`: a control's is "none");
     ``flown`` and ``left_out`` count mission files per seed."""
 
     by_seed: dict[int, Pairs] = field(default_factory=dict)
     by_region: dict[str, Pairs] = field(default_factory=dict)
+    by_placement: dict[str, Pairs] = field(default_factory=dict)
     flown: dict[int, int] = field(default_factory=dict)
     left_out: dict[int, int] = field(default_factory=dict)
 
@@ -81,10 +83,11 @@ def fly_paired(seeds: Sequence[int], missions: int, repeats: int, methods: Seque
         for seed in seeds:
             files = sorted(p for entries in write_missions(Path(tmp) / str(seed), missions, seed,
                                                            regions="world").values() for p, _ in entries)
-            files = [p for p in files if keep(tomllib.loads(Path(p).read_text(encoding="utf-8")))]
+            docs = {p: tomllib.loads(Path(p).read_text(encoding="utf-8")) for p in files}
+            files = [p for p in files if keep(docs[p])]
             results.flown[seed] = len(files)
             for path in files:
-                name = Path(path).name
+                name, placement = Path(path).name, anomaly_placement(docs[path])
                 index = int(Path(path).stem.split("-")[1])
                 kind = "without anomalies" if name.endswith("-control.toml") else "with anomalies"
                 for method in methods:
@@ -92,16 +95,17 @@ def fly_paired(seeds: Sequence[int], missions: int, repeats: int, methods: Seque
                         run_seed = seed + index + r * REPEAT_SEED_STRIDE
                         for arm in (first, second):
                             jobs.append((path, method, run_seed, arm))
-                        keys.append((seed, name, method, kind, mission_region(index, "world")))
+                        keys.append((seed, name, method, kind, mission_region(index, "world"), placement))
         with process_pool(workers) as pool:  # one compute thread per worker (`init_worker`)
             reached = list(tqdm(pool.imap(_fly, jobs, chunksize=4), total=len(jobs), desc="paired runs",
                                 unit="run", disable=None if progress else True, leave=False))
     unloadable = {(seed, name) for (seed, name, *_), a, b in zip(keys, reached[::2], reached[1::2])
                   if a is None or b is None}
-    for (seed, name, method, kind, region), a, b in zip(keys, reached[::2], reached[1::2]):
+    for (seed, name, method, kind, region, placement), a, b in zip(keys, reached[::2], reached[1::2]):
         if (seed, name) not in unloadable:
-            results.by_seed.setdefault(seed, {}).setdefault((method, kind), []).append((a, b))
-            results.by_region.setdefault(region, {}).setdefault((method, kind), []).append((a, b))
+            for groups, label in ((results.by_seed, seed), (results.by_region, region),
+                                  (results.by_placement, placement)):
+                groups.setdefault(label, {}).setdefault((method, kind), []).append((a, b))
     for seed in seeds:
         results.left_out[seed] = sum(s == seed for s, _ in unloadable)
         results.flown[seed] -= results.left_out[seed]

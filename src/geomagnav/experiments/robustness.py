@@ -175,7 +175,7 @@ def anomaly_placement(doc: dict[str, Any]) -> str:
     which begins after the start, is on the way); "none" without any (the real crust aside)."""
     from geomagnav.field import GeomagneticField, anomalies_from_config, get_model
 
-    made_up = [a for a in doc["anomaly"] if a["type"] != "crust"]
+    made_up = [a for a in doc.get("anomaly", ()) if a["type"] != "crust"]  # a file omits an empty list
     if not made_up:
         return PLACEMENTS[3]
     start, end = doc["mission"]["start"], doc["mission"]["waypoints"][-1]

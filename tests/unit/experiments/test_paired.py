@@ -39,5 +39,8 @@ def test_equal_arms_agree_run_by_run_and_an_arm_that_cannot_load_leaves_the_miss
     by_region = {region: sum(len(r) for r in pairs.values()) for region, pairs in same.by_region.items()}
     assert by_region == {"paper": 2, "north-atlantic": 2}  # mission i flies region i mod 7
     assert sorted(p for pairs in same.by_region.values() for r in pairs.values() for p in r) == sorted(runs)
+    assert sorted(p for pairs in same.by_placement.values() for r in pairs.values() for p in r) == sorted(runs)
+    placed = {label: {kind: len(r) for (_, kind), r in pairs.items()} for label, pairs in same.by_placement.items()}
+    assert placed["none"]["without anomalies"] == 2  # the controls carry no made-up anomaly
     bad = fly_paired([0], 2, 1, ["broyden"], None, {"methods.broyden.damping": 2.0}, progress=False)
     assert bad.by_seed == {} and bad.left_out == {0: 4} and bad.flown == {0: 0}
