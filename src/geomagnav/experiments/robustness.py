@@ -86,7 +86,7 @@ from geomagnav.experiments.stats import as_float, success_rate, summarize
 from geomagnav.experiments.executor import Task, check_backend, resolve_mission, run_tasks
 from geomagnav.experiments.tables import Table, method_label
 from geomagnav.field.anomalies import HOURS_PER_YEAR
-from geomagnav.sim.diagnosis import ANOMALY_NT, REASONS, reason_of
+from geomagnav.sim.diagnosis import ANOMALY_NT, REASONS, departure_nt, reason_of
 
 REGION_LAT = (20.0, 30.0)
 REGION_LON = (130.0, 140.0)
@@ -169,10 +169,11 @@ def truth_group(doc: dict[str, Any]) -> str:
 
 def anomaly_placement(doc: dict[str, Any]) -> str:
     """Where mission ``doc``'s made-up anomalies sit: `PLACEMENTS`' "at the start" where, at sea
-    level at the mission's epoch, they depart from the main field by more than the diagnosis's
-    `ANOMALY_NT` at the start (wherever else they do); "at the destination" where they do so at
-    the last waypoint and not at the start; "on the way only" where they do neither (a storm,
-    which begins after the start, is on the way); "none" without any (the real crust aside)."""
+    level at the mission's epoch, they depart from the main field (`departure_nt`, as the run's
+    diagnosis measures it) by more than its `ANOMALY_NT` at the start (wherever else they do);
+    "at the destination" where they do so at the last waypoint and not at the start; "on the way
+    only" where they do neither (a storm, which begins after the start, is on the way); "none"
+    without any (the real crust aside)."""
     from geomagnav.field import GeomagneticField, anomalies_from_config, get_model
 
     made_up = [a for a in doc.get("anomaly", ()) if a["type"] != "crust"]  # a file omits an empty list
@@ -180,11 +181,10 @@ def anomaly_placement(doc: dict[str, Any]) -> str:
         return PLACEMENTS[3]
     start, end = doc["mission"]["start"], doc["mission"]["waypoints"][-1]
     epoch = doc["mission"]["epoch"]
-    model = get_model(doc["field"]["model"])
-    field = GeomagneticField(model, anomalies_from_config(made_up, epoch))  # induced dipoles follow the main field
-    at = ([start["lat"], end["lat"]], [start["lon"], end["lon"]], 0.0, epoch)
-    delta = np.asarray(field.xyz(*at), dtype=float) - np.asarray(model.xyz(*at), dtype=float)
-    at_start, at_end = np.linalg.norm(delta, axis=0) > ANOMALY_NT
+    field = GeomagneticField(get_model(doc["field"]["model"]),  # induced dipoles follow the main field
+                             anomalies_from_config(made_up, epoch))
+    at_start, at_end = departure_nt(field, [start["lat"], end["lat"]], [start["lon"], end["lon"]], 0.0,
+                                    epoch) > ANOMALY_NT
     return PLACEMENTS[0] if at_start else PLACEMENTS[1] if at_end else PLACEMENTS[2]
 
 

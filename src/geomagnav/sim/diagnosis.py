@@ -16,7 +16,7 @@ from geomagnav.field import zone_warnings_silenced
 from geomagnav.field.anomalies import sum_delta_xyz
 from geomagnav.sim.mission import LegResult, MissionSpec
 
-__all__ = ["REASONS", "StopResolutionWarning", "anomaly_nt", "horizontal_gradient", "stop_resolution", "stop_notes",
+__all__ = ["REASONS", "StopResolutionWarning", "anomaly_nt", "departure_nt", "horizontal_gradient", "stop_resolution", "stop_notes",
            "leg_diagnosis", "reason_of"]
 
 GRADIENT_STEP_M = 500.0  # half-width of the central differences
@@ -45,14 +45,20 @@ def horizontal_gradient(spec: MissionSpec, lat: float, lon: float) -> tuple[np.n
 
 def anomaly_nt(spec: MissionSpec, lat, lon, year) -> np.ndarray:
     """|B - B_m| (nT): how far the truth field's (Bx, By, Bz) departs from its main-field model
-    at the points (lat, lon) and decimal years ``year`` (anomalies and disturbances of eq 1);
-    zeros for a truth field without any."""
-    lat, lon, year = (np.array(v) for v in np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float))
-                                                                  for v in (lat, lon, year))))
-    anomalies = getattr(spec.field, "anomalies", ())
+    at the points (lat, lon), at the mission's depth, and decimal years ``year`` (anomalies and
+    disturbances of eq 1); zeros for a truth field without any."""
+    return departure_nt(spec.field, lat, lon, -spec.depth_m, year)
+
+
+def departure_nt(field, lat, lon, alt_m, year) -> np.ndarray:
+    """|B - B_m| (nT) of a `GeomagneticField` ``field`` at the points (lat, lon, alt_m in metres,
+    decimal year): the norm of its anomalies' summed (dBx, dBy, dBz); zeros without any."""
+    lat, lon, alt_m, year = (np.array(v) for v in np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(v, dtype=float)) for v in (lat, lon, alt_m, year))))
+    anomalies = getattr(field, "anomalies", ())
     if not anomalies:
         return np.zeros(lat.shape)
-    delta = sum_delta_xyz(anomalies, lat, lon, np.full(lat.shape, -spec.depth_m), year)
+    delta = sum_delta_xyz(anomalies, lat, lon, alt_m, year)
     return np.linalg.norm(np.array(delta, dtype=float).reshape(3, -1), axis=0).reshape(lat.shape)
 
 
