@@ -85,7 +85,7 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
            "track_weighting": "constant", "track_rewind": 0, "reprobe_unexplained": 1.0,  # the order the last
            "gradient_components": BROYDEN["gradient_components"], "gradient_weighting": "objective",  # rungs add
            "mirror_average": False, "track_source": "features", "refute_estimate": False,  # them
-           "rewarm_after_hold": False}
+           "rewarm_after_hold": False, "contradiction_deg": 180.0}
     learned = {k: v for k, v in broyden.items() if k != "model"} | {"trust_gate": False, "warmup_steps": 0} | off
     return [
         ("as printed (eq 18-22 inputs, heading target, (D, I) secant θ', window prediction, eq 34 two-sided)",
@@ -118,7 +118,9 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
         "+ the destination track fed by θ''s Δ instead of the features'",
         "+ θ' steers from a P̂ reached without the destination's signature until the track accepts Δ again "
         "(in flight)",
-        "+ θ' steers the first 5 records after a hold, as at a leg's start (in flight) = attention-dr"))]
+        "+ θ' steers the first 5 records after a hold, as at a leg's start (in flight)",
+        "+ θ' steers where the network heads more than 90° from the track's P̂, more than 25 km out "
+        "(in flight) = attention-dr"))]
 
 
 def _fly(job):

@@ -31,7 +31,7 @@ from geomagnav.learning.config import REGION_FREE
 from geomagnav.learning.data import FeatureBuilder, anchor_frame, mirror_across
 from geomagnav.navigators.base import Navigator, NavigatorParams
 from geomagnav.navigators.gradient import VECTOR, GradientHeadingEstimator, probe_headings, probes_about
-from geomagnav.core.angles import bearing_deg, circular_mean_deg
+from geomagnav.core.angles import bearing_deg, circular_mean_deg, wrap180
 from geomagnav.sim.observation import Command, Destination, Element, Observation
 
 __all__ = ["LearnedParams", "PaperParams", "theta_components", "AttentionDR", "AttentionDRPaper", "TALSTMOnly", "LSTMNoAttention", "MLEGate", "Predictor", "load_predictor"]
@@ -269,6 +269,16 @@ class LearnedParams(NavigatorParams):
                           "which steers towards it, points back. θ' steers (η = 1) from there until the "
                           "track accepts a Δ again; false: the network steers (only models with a "
                           "displacement target predict a distance to go).")
+    contradiction_deg: float = Field(
+        90.0, gt=0, le=180,
+        description="θ' steers (η = 1; the diagnostic contradicts = 1) at a step whose Δ the destination track "
+                    "accepted, more than contradiction_km from its P̂, where the network's heading lies "
+                    "more than this far (deg) from P̂'s bearing: each input is within the training range, "
+                    "but together they are not what the network was trained on, and it steers against the "
+                    "estimate its own anchor input carries; eq 34 would read the disagreement with θ' as an "
+                    "anomaly and follow the network. 180: never (eq 34 decides).")
+    contradiction_km: float = Field(25.0, ge=0, description="See contradiction_deg: the least distance "
+                                                            "from P̂, km, where the rule acts.")
     mirror_average: bool = Field(
         True, description="Average the network's prediction with that for the window's mirror image "
                           "across the anchor's line, mirrored back (`Predictor.__call__`), so that it "
@@ -412,6 +422,9 @@ class _Learned(Navigator):
             # inputs outside the training range: no prediction, θ' steers (η = 1), counted
             return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": 1.0, "fallback": 1.0})
         theta_p, diag = self._predict()  # θ̄, eq 31
+        if self._contradicts(theta_p, observation):  # the network heads against its own P̂: θ' steers, eq 33 never sees it
+            return Command(theta_c, diagnostics={**diag, "theta_calc": theta_c, "theta_pred": theta_p, "eta": 1.0,
+                                                 "contradicts": 1.0})
         self.diffs.append((theta_c, theta_p))
         error = window_error([d[0] for d in self.diffs], [d[1] for d in self.diffs])  # eq 33
         if not self.fuse:
@@ -435,6 +448,22 @@ class _Learned(Navigator):
         if self.bend is not None:
             theta = self.bend(theta, self.estimator.delta, eta >= 1.0, observation.last_distance_m, diag)
         return Command(theta, diagnostics=diag)
+
+
+    def _contradicts(self, theta_p: float, observation: Observation) -> bool:
+        """Whether the network's heading ``theta_p`` contradicts the destination track's P̂ at a
+        trusted step (`LearnedParams.contradiction_deg`)."""
+        p = self.params
+        if not (self.fuse and self.use_network) or p.fixed_eta is not None or p.contradiction_deg >= 180.0 \
+                or "anchor" not in self.predictor.meta.features:
+            return False  # eq 34 does not decide η, or the network has no P̂ to contradict
+        est = self.features.track.estimate
+        if est is None or not self.features.trusted:
+            return False
+        north, east = est[0] - observation.dr_north_m / 1000.0, est[1] - observation.dr_east_m / 1000.0
+        if math.hypot(north, east) <= p.contradiction_km:
+            return False
+        return abs(wrap180(theta_p - bearing_deg(north, east))) > p.contradiction_deg
 
 
 def bend_heading(delta_ne, leg_deg: float, via_km: float, angle_deg: float, side: float) -> float:

@@ -344,3 +344,29 @@ def test_theta_prime_steers_from_a_refuted_destination_estimate_until_the_track_
     assert "diag_refuted" not in off
     np.testing.assert_allclose(off["heading_cmd"][k[0]], off["diag_theta_pred"][k[0]])  # the network, back to P̂
     assert abs(wrap180(off["heading_cmd"][k[0]] - off["heading_cmd"][k[0] - 1])) > 90.0
+
+
+def test_theta_prime_steers_where_the_network_contradicts_the_destination_track(monkeypatch):
+    from geomagnav.learning.navigators import Predictor
+
+    predict = Predictor.__call__
+    calls = []
+
+    def turned_round(self, x, y, mirror_average=False):  # the network's 30th-39th predictions point back
+        headings, alpha, beta, togo = predict(self, x, y, mirror_average)
+        calls.append(1)
+        return (headings + 180.0) % 360.0 if 30 <= len(calls) < 40 else headings, alpha, beta, togo
+
+    monkeypatch.setattr(Predictor, "__call__", turned_round)
+    r = _run("attention-dr")
+    t = r.trajectory
+    k = np.flatnonzero(np.nan_to_num(t["diag_contradicts"]) == 1.0)
+    assert k.size == 10 and np.all(np.diff(k) == 1) and r.reached
+    assert "diag_fallback" not in t  # not the out-of-range fallback
+    np.testing.assert_array_equal(t["diag_eta"][k], 1.0)
+    np.testing.assert_array_equal(t["heading_cmd"][k], t["diag_theta_calc"][k])
+    assert np.all(np.abs(wrap180(t["diag_theta_pred"][k] - t["diag_theta_calc"][k])) > 90.0)  # θ' agrees with P̂
+    calls.clear()
+    off = _run("attention-dr", contradiction_deg=180.0).trajectory
+    assert "diag_contradicts" not in off
+    assert off["diag_eta"][k[-1]] < 0.5  # eq 34 reads the disagreement as an anomaly and follows the network
