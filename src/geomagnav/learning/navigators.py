@@ -373,7 +373,8 @@ class _Learned(Navigator):
         missing = self.T - len(xs)
         return np.asarray([self.x0] * missing + xs), np.asarray([math.nan] * missing + ys, float)
 
-    def _predict(self) -> tuple[float, dict]:
+    def _predict(self, window: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[float, dict]:
+        """θ̄ (eq 31) and its diagnostics, from ``window`` (default `_window`)."""
         if not self.use_network:
             return circular_mean_deg(list(self.ys)), {}
         if self.params.prediction == "window" and self.window_pred is not None and self.window_age < self.T:
@@ -381,7 +382,8 @@ class _Learned(Navigator):
             togo = float(self.window_togo[self.window_age])
             self.window_age += 1
             return theta, {"togo_km": togo}
-        headings, alpha, beta, togo = self.predictor(*self._window(), mirror_average=self.mirror_average)
+        x, y = window if window is not None else self._window()
+        headings, alpha, beta, togo = self.predictor(x, y, mirror_average=self.mirror_average)
         self.window_pred, self.window_age = headings, 1
         self.window_togo = togo
         diag = {"togo_km": float(self.window_togo[0])}
@@ -418,10 +420,11 @@ class _Learned(Navigator):
         ready = len(self.xs) >= self.T or self.predicts_from_start
         if not ready or self.estimator.probing:
             return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": math.nan})
-        if self.use_network and not self.predictor.in_range(self._window()[0]):
+        window = self._window() if self.use_network else None
+        if window is not None and not self.predictor.in_range(window[0]):
             # inputs outside the training range: no prediction, θ' steers (η = 1), counted
             return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": 1.0, "fallback": 1.0})
-        theta_p, diag = self._predict()  # θ̄, eq 31
+        theta_p, diag = self._predict(window)  # θ̄, eq 31
         if self._contradicts(theta_p, observation):  # the network heads against its own P̂: θ' steers, eq 33 never sees it
             return Command(theta_c, diagnostics={**diag, "theta_calc": theta_c, "theta_pred": theta_p, "eta": 1.0,
                                                  "contradicts": 1.0})
