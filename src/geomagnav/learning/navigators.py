@@ -425,7 +425,8 @@ class _Learned(Navigator):
             # inputs outside the training range: no prediction, θ' steers (η = 1), counted
             return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": 1.0, "fallback": 1.0})
         theta_p, diag = self._predict(window)  # θ̄, eq 31
-        if self._contradicts(theta_p, observation):  # the network heads against its own P̂: θ' steers, eq 33 never sees it
+        if self._contradicts(theta_p, observation):
+            # the network heads against its own P̂: θ' steers, and eq 33 never sees the step
             return Command(theta_c, diagnostics={**diag, "theta_calc": theta_c, "theta_pred": theta_p, "eta": 1.0,
                                                  "contradicts": 1.0})
         self.diffs.append((theta_c, theta_p))
@@ -451,7 +452,6 @@ class _Learned(Navigator):
         if self.bend is not None:
             theta = self.bend(theta, self.estimator.delta, eta >= 1.0, observation.last_distance_m, diag)
         return Command(theta, diagnostics=diag)
-
 
     def _contradicts(self, theta_p: float, observation: Observation) -> bool:
         """Whether the network's heading ``theta_p`` contradicts the destination track's P̂ at a
