@@ -54,6 +54,9 @@ def run_command(
     if record["fallback_steps"]:
         typer.echo(f"  {record['fallback_steps']} steps fell back to the calculated heading θ' "
                    "(network inputs outside the training range)")
+    if record["contradicted_steps"]:
+        typer.echo(f"  {record['contradicted_steps']} steps steered the calculated heading θ' where the network "
+                   "headed against its own destination estimate")
     for leg in record["legs"] if len(record["legs"]) > 1 else []:
         typer.echo(f"  leg {leg['leg']}: {leg['end_reason']}, {'arrived' if leg['arrived'] else 'NOT arrived'}, "
                    f"{leg['steps']} steps, "

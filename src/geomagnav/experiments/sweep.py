@@ -40,7 +40,8 @@ from geomagnav.experiments.stats import as_float, summarize
 DEFAULT_METRICS = ("reached", "arrived", "miss_km", "steps", "distance_km", "deviation", "heading_variance")
 # the numeric fields of a run's record (`geomagnav.experiments.run.run_one`), the default runner's metrics
 RUN_METRICS = ("reached", "arrived", "miss_km", "straight_km", "steps", "distance_km", "deviation",
-               "heading_variance", "fallback_steps", "arrival_radius_km", "arrival.lat", "arrival.lon")
+               "heading_variance", "fallback_steps", "contradicted_steps", "arrival_radius_km", "arrival.lat",
+               "arrival.lon")
 
 
 # --------------------------------------------------------------------------- schema

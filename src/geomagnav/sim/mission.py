@@ -132,7 +132,7 @@ def _metrics(result) -> dict[str, Any]:
     """The metrics a leg and a mission share (eq 39-40, distance, miss, steps, arrival)."""
     return {name: getattr(result, name) for name in
             ("reached", "arrived", "end_reason", "steps", "distance_km", "deviation", "heading_variance",
-             "miss_km", "straight_km", "fallback_steps")} | {"arrival": _latlon(result.arrival)}
+             "miss_km", "straight_km", "fallback_steps", "contradicted_steps")} | {"arrival": _latlon(result.arrival)}
 
 
 @dataclass(frozen=True)
@@ -144,7 +144,9 @@ class LegResult:
     destination, is at most the mission's ``arrival_radius_km`` (`ARRIVAL_MOVES` cruise moves).
     ``end_reason`` is one of `END_REASONS`; ``straight_km`` the UTM length of the planned
     leg, ``fallback_steps`` the sum of the navigator's per-move ``fallback`` diagnostic (1 on
-    each move it fell back to its classical heading; 0 when it never reports one).
+    each move it fell back to its classical heading; 0 when it never reports one), and
+    ``contradicted_steps`` that of its ``contradicts`` diagnostic (1 on each move where its
+    network headed against its own destination estimate and its classical heading steered).
     """
 
     index: int
@@ -161,6 +163,7 @@ class LegResult:
     miss_km: float = math.nan
     straight_km: float = math.nan
     fallback_steps: int = 0
+    contradicted_steps: int = 0
     arrived: bool = False
 
     def summary(self) -> dict[str, Any]:
@@ -233,6 +236,10 @@ class MissionResult:
     @property
     def fallback_steps(self) -> int:
         return sum(leg.fallback_steps for leg in self.legs)
+
+    @property
+    def contradicted_steps(self) -> int:
+        return sum(leg.contradicted_steps for leg in self.legs)
 
     @property
     def arrival(self) -> tuple[float, float]:
@@ -478,6 +485,11 @@ def run_mission(spec: MissionSpec, navigator, seed: int = 0, generators=None, *,
     return engine.result()
 
 
+def _count(flags) -> int:
+    """The number of moves whose 0/1 diagnostic ``flags`` reads 1 (NaN: not reported)."""
+    return int(round(math.fsum(v for v in flags if math.isfinite(v))))
+
+
 def _leg_result(j, plan, plan_ne, rec, first_row, reason, steps, final_f, radius_km) -> LegResult:
     c = rec.cols
     sl = slice(first_row, rec.rows)
@@ -500,6 +512,6 @@ def _leg_result(j, plan, plan_ne, rec, first_row, reason, steps, final_f, radius
         miss_km=(miss := math.hypot(d_n - north[-1], d_e - east[-1]) / 1000.0),
         arrived=bool(miss <= radius_km),
         straight_km=math.hypot(d_n - o_n, d_e - o_e) / 1000.0,
-        fallback_steps=int(round(math.fsum(v for v in rec.diag.get("diag_fallback", [])[sl]
-                                           if math.isfinite(v)))),
+        fallback_steps=_count(rec.diag.get("diag_fallback", [])[sl]),
+        contradicted_steps=_count(rec.diag.get("diag_contradicts", [])[sl]),
     )

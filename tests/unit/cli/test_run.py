@@ -50,3 +50,16 @@ def test_cli_run_bad_input_exits_2(tmp_path):
     assert res.exit_code == 2 and "error:" in res.output
     res = runner.invoke(app, ["run", "paper-clean", "--seed=-1"])
     assert res.exit_code == 2 and "--seed" in res.output
+
+
+def test_cli_run_says_where_the_network_headed_against_its_destination_estimate(tmp_path, run):
+    from geomagnav.core.config import toml_text
+    from geomagnav.experiments.robustness import world_mission
+
+    path = tmp_path / "world-0086.toml"  # clean, south Atlantic: docs/results.md, "The network against its own estimate"
+    path.write_text(toml_text(world_mission(86, 0)))
+    text = run("run", str(path), "--method", "attention-dr")
+    assert text.exit_code == 0, text.output
+    assert "steps steered the calculated heading θ' where the network headed against its own destination estimate" in text.stdout
+    record = json.loads(run("run", str(path), "--method", "attention-dr", "--json").stdout)
+    assert record["contradicted_steps"] > 0 and record["reached"] and record["fallback_steps"] == 0

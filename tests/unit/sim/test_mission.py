@@ -142,13 +142,14 @@ def test_bad_seed_and_spec(small_mission):
 
 
 class _FallsBack(Navigator):
-    """Heads east and reports ``fallback`` = 1 on every other move, then stops."""
+    """Heads east and reports ``fallback`` = 1 on every other move and ``contradicts`` = 1 on the third, then stops."""
 
     def reset(self, destination, first_observation):
         pass
 
     def step(self, observation):
-        return Command(90.0, stop=observation.k == 4, diagnostics={"fallback": float(observation.k % 2)})
+        return Command(90.0, stop=observation.k == 4, diagnostics={"fallback": float(observation.k % 2),
+                                                                   "contradicts": float(observation.k == 2)})
 
 
 def test_miss_straight_line_and_fallback_steps_per_leg_and_mission(small_mission):
@@ -167,11 +168,12 @@ def test_miss_straight_line_and_fallback_steps_per_leg_and_mission(small_mission
     s = r.summary()
     assert s["miss_km"] == r.legs[-1].miss_km and s["fallback_steps"] == 0
     assert s["straight_km"] == pytest.approx(sum(leg.straight_km for leg in r.legs))
-    assert {"miss_km", "straight_km", "fallback_steps"} <= set(s["legs"][0])
+    assert {"miss_km", "straight_km", "fallback_steps", "contradicted_steps"} <= set(s["legs"][0])
 
     stopped = run_mission(spec, _FallsBack(), seed=0)
     assert [leg.fallback_steps for leg in stopped.legs] == [2, 2]  # moves k = 1, 3 of each leg
     assert stopped.summary()["fallback_steps"] == 4
+    assert [leg.contradicted_steps for leg in stopped.legs] == [1, 1] and stopped.summary()["contradicted_steps"] == 2
     assert [leg.end_reason for leg in stopped.legs] == ["navigator_stopped"] * 2
 
 
