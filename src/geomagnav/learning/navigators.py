@@ -321,6 +321,9 @@ class _Learned(Navigator):
         self.estimator: GradientHeadingEstimator | None = None
         self.holds = p.hold_until_regular and p.restore_across == "both"  # without the re-probe a hold never ends
         self.mirror_average = p.mirror_average and self.predictor.mirrorable
+        # `contradiction_deg` acts only where eq 34 decides η and the network has a P̂ to contradict
+        self.checks_contradiction = (self.fuse and self.use_network and p.fixed_eta is None and p.contradiction_deg < 180.0
+                                     and "anchor" in self.predictor.meta.features)
         self.cal_window = p.calibration_window or meta.config.calibration_window or self.T
         survey = meta.config.data
         self.probes = p.probes or survey.probes
@@ -456,11 +459,9 @@ class _Learned(Navigator):
     def _contradicts(self, theta_p: float, observation: Observation) -> bool:
         """Whether the network's heading ``theta_p`` contradicts the destination track's P̂ at a
         trusted step (`LearnedParams.contradiction_deg`)."""
-        p = self.params
-        if not (self.fuse and self.use_network) or p.fixed_eta is not None or p.contradiction_deg >= 180.0 \
-                or "anchor" not in self.predictor.meta.features:
-            return False  # eq 34 does not decide η, or the network has no P̂ to contradict
-        est = self.features.track.estimate
+        if not self.checks_contradiction:
+            return False
+        p, est = self.params, self.features.track.estimate
         if est is None or not self.features.trusted:
             return False
         north, east = est[0] - observation.dr_north_m / 1000.0, est[1] - observation.dr_east_m / 1000.0
