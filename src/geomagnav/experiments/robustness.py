@@ -494,10 +494,13 @@ def why_table(results: dict[str, list[dict[str, Any]]], name: str, title: str,
                  ("Missions", "Method", "Not arrived", *(k[0].upper() + k[1:] for k in REASONS)), tuple(rows),
                  ("Told from the truth field after each run (`geomagnav.sim.diagnosis`): an anomaly is "
                   "a departure of more than 100 nT from the main field at the start, the destination "
-                  "or a reading on the way; a weak gradient, one a cruise move cannot resolve through "
-                  "the magnetometer's noise; an ambiguous signature, a stop (F <= ε) short of the "
-                  "arrival radius; no limit of the field, none of these, so the navigator's own "
-                  "headings failed. A mission naming several reasons counts under each.", ARRIVED_NOTE,
+                  "or a reading on the way (storms apart); a storm, one that has moved the field at the "
+                  "destination beyond ε of its signature by the leg's end; a weak gradient, one a cruise "
+                  "move cannot resolve through the magnetometer's noise; a stop below the noise, a "
+                  "component that F <= ε needs closer to the destination's than its noise allows; an "
+                  "ambiguous signature, a stop (F <= ε) short of the arrival radius; no limit of the "
+                  "field, none of these, so the navigator's own headings failed. A mission naming "
+                  "several reasons counts under each.", ARRIVED_NOTE,
                   *(("Without anomalies: the same missions with their made-up anomalies removed (the "
                      "controls).",) if control else ())))
 

@@ -13,17 +13,18 @@ import re
 import numpy as np
 
 from geomagnav.field import zone_warnings_silenced
-from geomagnav.field.anomalies import sum_delta_xyz
+from geomagnav.field.anomalies import ExternalDisturbance, sum_delta_xyz
 from geomagnav.sim.mission import LegResult, MissionSpec
+from geomagnav.sim.objective import Objective
 
-__all__ = ["REASONS", "StopResolutionWarning", "anomaly_nt", "departure_nt", "horizontal_gradient", "stop_resolution", "stop_notes",
-           "leg_diagnosis", "reason_of"]
+__all__ = ["REASONS", "StopResolutionWarning", "anomaly_nt", "departure_nt", "destination_drift", "horizontal_gradient",
+           "stop_resolution", "stop_notes", "leg_diagnosis", "reason_of"]
 
 GRADIENT_STEP_M = 500.0  # half-width of the central differences
 ANOMALY_NT = 100.0  # a departure from the main field that the diagnosis names
 STOP_CHANCE = 0.25  # a stop whose component's reading comes within tolerance less often is named
 # The kinds of sentence `leg_diagnosis` says, each the text before its first colon
-REASONS = ("anomaly at the start", "anomaly at the destination", "anomaly on the way", "weak gradient",
+REASONS = ("anomaly at the start", "anomaly at the destination", "anomaly on the way", "storm", "weak gradient",
            "stop below the noise", "ambiguous signature", "no limit of the field")
 
 
@@ -43,23 +44,37 @@ def horizontal_gradient(spec: MissionSpec, lat: float, lon: float) -> tuple[np.n
     return s, math.degrees(math.atan2(weak_east, weak_north)) % 180.0
 
 
-def anomaly_nt(spec: MissionSpec, lat, lon, year) -> np.ndarray:
+def anomaly_nt(spec: MissionSpec, lat, lon, year, external: bool | None = None) -> np.ndarray:
     """|B - B_m| (nT): how far the truth field's (Bx, By, Bz) departs from its main-field model
     at the points (lat, lon), at the mission's depth, and decimal years ``year`` (anomalies and
-    disturbances of eq 1); zeros for a truth field without any."""
-    return departure_nt(spec.field, lat, lon, -spec.depth_m, year)
+    disturbances of eq 1); zeros for a truth field without any. ``external``: True counts only
+    the storms (`ExternalDisturbance`), False only the others, None all."""
+    return departure_nt(spec.field, lat, lon, -spec.depth_m, year, external)
 
 
-def departure_nt(field, lat, lon, alt_m, year) -> np.ndarray:
+def departure_nt(field, lat, lon, alt_m, year, external: bool | None = None) -> np.ndarray:
     """|B - B_m| (nT) of a `GeomagneticField` ``field`` at the points (lat, lon, alt_m in metres,
-    decimal year): the norm of its anomalies' summed (dBx, dBy, dBz); zeros without any."""
+    decimal year): the norm of its anomalies' summed (dBx, dBy, dBz); zeros without any.
+    ``external`` as in `anomaly_nt`."""
     lat, lon, alt_m, year = (np.array(v) for v in np.broadcast_arrays(
         *(np.atleast_1d(np.asarray(v, dtype=float)) for v in (lat, lon, alt_m, year))))
-    anomalies = getattr(field, "anomalies", ())
+    anomalies = [a for a in getattr(field, "anomalies", ())
+                 if external is None or isinstance(a, ExternalDisturbance) == external]
     if not anomalies:
         return np.zeros(lat.shape)
     delta = sum_delta_xyz(anomalies, lat, lon, alt_m, year)
     return np.linalg.norm(np.array(delta, dtype=float).reshape(3, -1), axis=0).reshape(lat.shape)
+
+
+def destination_drift(spec: MissionSpec, leg: LegResult, year: float) -> float:
+    """F (eq 8-9) of the noise-free truth field at the leg's destination at decimal year
+    ``year``, against the signature sought there (the field at the mission's epoch): above ε, the
+    stop F <= ε (eq 10) cannot fire at the destination itself at that time (a storm)."""
+    with zone_warnings_silenced():
+        objective = Objective(spec.signature(*leg.destination), spec.signature(*leg.origin), spec.components,
+                              spec.measure)
+        now = spec.field(*leg.destination, -spec.depth_m, year)
+    return float(objective.aggregate(objective.components_error(now.vector(spec.components))))
 
 
 def stop_resolution(spec: MissionSpec, origin, destination, epsilon: float) -> list[tuple[str, float, float, float]]:
@@ -133,9 +148,12 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
     - **weak gradient**: at the leg's start one move of ``move_km`` changes (Bx, By, Bz) by less,
       along the gradient's weakest direction, than the noise of the difference of two readings
       (√2 σ of the magnetometer's noisiest axis), so eq 6 cannot resolve that direction;
-    - **anomaly**: the truth field departs from the main field by more than `ANOMALY_NT` at the
-      leg's start, at its destination, or at a reading on ``path`` ((lat, lon, year) arrays of
-      the leg's readings);
+    - **anomaly**: the truth field's anomalies other than storms depart from the main field by
+      more than `ANOMALY_NT` at the leg's start, at its destination, or at a reading on ``path``
+      ((lat, lon, year) arrays of the leg's readings);
+    - **storm**: at the last reading on ``path``, the noise-free field at the destination lies
+      beyond ε of the signature sought (`destination_drift`): a storm's offset is the same
+      everywhere, so it leaves the gradient alone but moves the destination's signature;
     - **stop below the noise**: the leg did not stop, and in some objective component fewer than
       `STOP_CHANCE` of the readings at the destination come within the stop's tolerance
       (`stop_resolution`);
@@ -148,17 +166,24 @@ def leg_diagnosis(spec: MissionSpec, leg: LegResult, move_km: float, path=None) 
     if leg.arrived and leg.reached:
         return []
     why = []
-    ends = anomaly_nt(spec, [leg.origin[0], leg.destination[0]], [leg.origin[1], leg.destination[1]], spec.epoch)
+    ends = anomaly_nt(spec, [leg.origin[0], leg.destination[0]], [leg.origin[1], leg.destination[1]], spec.epoch,
+                      external=False)
     for where, nt in zip(("start", "destination"), ends):
         if nt > ANOMALY_NT:
             why.append(f"anomaly at the {where}: the field there departs {nt:.0f} nT from the main field, so the "
                        f"{'first readings' if where == 'start' else 'signature sought'} are not the main field's")
     if path is not None and len(path[0]):
-        along = anomaly_nt(spec, *path)
+        along = anomaly_nt(spec, *path, external=False)
         if float(np.max(along)) > ANOMALY_NT:
             why.append(f"anomaly on the way: at {int(np.sum(along > ANOMALY_NT))} of the leg's {along.size} readings "
                        f"the field departs more than {ANOMALY_NT:.0f} nT from the main field (at most "
                        f"{float(np.max(along)):.0f} nT), where the gradient is the anomaly's, not the main field's")
+        drift = destination_drift(spec, leg, float(path[2][-1]))
+        if drift > spec.epsilon[leg.index]:
+            why.append(f"storm: by the leg's last reading the field at the destination itself had moved from the "
+                       f"signature sought (its value at the mission's epoch) to F = {drift:.3g} against ε = "
+                       f"{spec.epsilon[leg.index]:g} (eq 10): an external field that varies in time, the same "
+                       "everywhere, so the stop could fire only where the offset field matches the signature")
     noise = math.sqrt(2.0) * max(spec.magnetometer.noise)
     if noise > 0 and math.isfinite(move_km) and move_km > 0:
         s, weak = horizontal_gradient(spec, *leg.origin)

@@ -238,17 +238,17 @@ def test_world_missions_over_the_crust_pair_with_the_plain_ones(docs):
 def test_the_why_table_counts_each_failed_mission_once_under_each_reason_it_names():
     ok = {"arrived": True, "why": []}
     storm = {"arrived": False, "why": ["anomaly on the way: at 3 of 40 readings", "anomaly at the destination: 200 nT",
-                                       "anomaly on the way: again, on leg 2"]}
+                                       "anomaly on the way: again, on leg 2", "storm: F = 0.1 at the destination"]}
     multi = {"arrived": False, "why": ["leg 0: weak gradient: 0.4 nT/km", "leg 1: ambiguous signature: 41 km",
                                        "leg 1: stop below the noise: By within 0.1 nT"]}
     lost = {"arrived": False, "why": ["no limit of the field: the leg ended (max_iterations)"]}
     table = why_table({"broyden": [ok, storm, multi, lost], "oracle": [ok, ok, ok, ok]}, "w", "World",
                       {"broyden": [ok, ok, ok, lost], "oracle": [ok, ok, ok, ok]})
     assert table.name == "w-why" and table.header[:4] == ("Missions", "Method", "Not arrived", "Anomaly at the start")
-    assert table.rows == (("with anomalies", "Broyden", "3/4", "0", "1", "1", "1", "1", "1", "1"),
-                          ("with anomalies", "Oracle (truth)", "0/4", *"0000000"),
-                          ("without anomalies", "Broyden", "1/4", *"0000001"),
-                          ("without anomalies", "Oracle (truth)", "0/4", *"0000000"))
+    assert table.rows == (("with anomalies", "Broyden", "3/4", "0", *"1111111"),
+                          ("with anomalies", "Oracle (truth)", "0/4", *"00000000"),
+                          ("without anomalies", "Broyden", "1/4", *"00000001"),
+                          ("without anomalies", "Oracle (truth)", "0/4", *"00000000"))
     assert len(why_table({"oracle": [ok]}, "w", "World").rows) == 1
     with pytest.raises(ValueError, match="not a diagnosis"):
         why_table({"broyden": [{"arrived": False, "why": ["lost at sea"]}]}, "w", "World")

@@ -116,3 +116,27 @@ def test_the_stop_resolution_is_each_components_tolerance_against_its_noise(smal
     assert note.startswith("leg 0: Bx changes only 24 nT") and "17 % of readings" in note
     assert "drop Bx from [objective] components" in note
     assert stop_notes(small_mission(components=("By", "Bz"), magnetometer=Magnetometer((5.0, 5.0, 5.0)))) == []
+
+
+def test_a_storm_is_named_by_the_signature_it_moves_not_as_an_anomaly_on_the_way(tmp_path):
+    import numpy as np
+
+    from geomagnav.sim.diagnosis import destination_drift
+    from geomagnav.sim.scenario import load_scenario
+
+    from importlib import resources
+
+    src = (resources.files("geomagnav") / "scenarios" / "paper-clean.toml").read_text()
+    storm = "\n[[anomaly]]\ntype = \"external\"\namplitude = [-300.0, 20.0, 40.0]\nonset_hours = 1.0\n"
+    path = tmp_path / "storm.toml"
+    path.write_text(src + storm)
+    spec = load_scenario(path).spec
+    leg = _leg(origin=spec.start, destination=spec.waypoints[0], miss_km=12.0)
+    track = (np.linspace(22.6, 21.0, 60), np.linspace(132.9, 135.8, 60))
+    assert destination_drift(spec, leg, 2021.0) == pytest.approx(0.0, abs=1e-12)  # before onset: the signature
+    late = 2021.0 + np.linspace(0.0, 12.0, 60) / 8766.0  # the main phase peaks 10 h after onset
+    (why,) = leg_diagnosis(spec, leg, 5.0, (*track, late))
+    assert why.startswith("storm: by the leg's last reading the field at the destination itself")
+    assert destination_drift(spec, leg, float(late[-1])) > 0.02
+    early = 2021.0 + np.linspace(0.0, 0.9, 60) / 8766.0  # the leg ended before the onset
+    assert [reason_of(w) for w in leg_diagnosis(spec, leg, 5.0, (*track, early))] == ["no limit of the field"]
