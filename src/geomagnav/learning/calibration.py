@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -41,6 +42,9 @@ class ErrorModel:
     is eq 34 as printed, which also lowers η when e^n < μ. ``bands`` are (upper edge km, μ, σ²,
     n) per band of predicted distance to go, ascending (the last edge may be inf); empty = one
     distribution. ``handover_km``: within this predicted distance to go η = 1.
+    ``navigator_params``: the ``[methods.<name>]`` table of the navigator whose calibration
+    flights gave the errors (JSON values; None where not recorded, as in models trained before
+    it was).
     """
 
     mu: float
@@ -49,6 +53,7 @@ class ErrorModel:
     one_sided: bool = True
     bands: tuple[tuple[float, float, float, int], ...] = ()
     handover_km: float = 0.0
+    navigator_params: dict[str, Any] | None = None
 
     def __post_init__(self):
         for mu, s2 in [(self.mu, self.sigma2), *((b[1], b[2]) for b in self.bands)]:

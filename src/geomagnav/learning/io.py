@@ -64,10 +64,12 @@ class Calibration(_Table):
     one_sided: bool = True
     bands: list[tuple[float, float, float, int]] = []
     handover_km: float = 0.0
+    navigator_params: dict[str, Any] | None = None
 
     def error_model(self) -> ErrorModel:
         return ErrorModel(mu=self.mu, sigma2=self.sigma2, n=self.n, one_sided=self.one_sided,
-                          bands=tuple(self.bands), handover_km=self.handover_km)
+                          bands=tuple(self.bands), handover_km=self.handover_km,
+                          navigator_params=self.navigator_params)
 
     @classmethod
     def of(cls, em: ErrorModel) -> "Calibration":

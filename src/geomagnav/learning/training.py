@@ -248,7 +248,7 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
     ``bands_km`` fit, by ``estimator`` (`fit_error_mle`). Returns the models of the network (flown
     by ``navigator``, with its own θ' and prediction schedule, on ``legs_ab``) and of the
     hold-course predictor (mle-gate, one band, on ``hold_legs_ab``, default ``legs_ab``; None
-    without ``hold``)."""
+    without ``hold``), each with its navigator's parameters (``navigator_params``)."""
     from geomagnav.core.registry import navigator_class
     from geomagnav.learning.navigators import MLEGate, Predictor
 
@@ -278,8 +278,9 @@ def fit_calibrations(model, meta, spec: MissionSpec, legs_ab, seeds, one_sided: 
         bands = bands_km if banded else ()
         miss_km = np.concatenate(miss)
         handover = float(np.percentile(miss_km[np.isfinite(miss_km)], 90)) if banded and np.isfinite(miss_km).any() else 0.0
-        fits.append(fit_error_mle(np.concatenate(errors), one_sided, togo_km=np.concatenate(togo),
-                                  edges_km=bands, handover_km=handover, estimator=estimator))
+        fit = fit_error_mle(np.concatenate(errors), one_sided, togo_km=np.concatenate(togo), edges_km=bands,
+                            handover_km=handover, estimator=estimator)
+        fits.append(replace(fit, navigator_params=nav.params.model_dump(mode="json")))
     return fits[0], fits[1] if hold else None
 
 
