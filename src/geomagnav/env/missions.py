@@ -30,7 +30,6 @@ from geomagnav.geo.box import Box
 from geomagnav.geo.utm import UTMProjection, utm_zone
 from geomagnav.sim.mission import MissionSpec
 from geomagnav.sim.routes import leg_lengths_km, min_horizontal_nt, route_anomalies, route_points
-from geomagnav.sim.objective import Objective
 from geomagnav.sim.sensors import ExecutionErrors, Magnetometer
 
 __all__ = ["RegionBox", "RandomMissions", "WORLD_BOXES", "PAPER_BOXES", "draw_mission"]
@@ -123,7 +122,7 @@ def draw_mission(base: MissionSpec, cfg: RandomMissions, rng: np.random.Generato
                                       float(rng.uniform(0.0, cfg.speed_sigma))),
         )
         try:
-            Objective(spec.signature(*plan[1]), spec.signature(*plan[0]), spec.components, spec.measure)
+            spec.leg_objective(plan[0], plan[1])
         except InputError:
             continue
         assert leg_lengths_km(proj, plan)[0] > 0.0

@@ -15,7 +15,6 @@ import numpy as np
 from geomagnav.field import zone_warnings_silenced
 from geomagnav.field.anomalies import ExternalDisturbance, sum_delta_xyz
 from geomagnav.sim.mission import LegResult, MissionSpec
-from geomagnav.sim.objective import Objective
 
 __all__ = ["REASONS", "StopResolutionWarning", "anomaly_nt", "departure_nt", "destination_drift", "horizontal_gradient",
            "stop_resolution", "stop_notes", "leg_diagnosis", "reason_of"]
@@ -71,10 +70,9 @@ def destination_drift(spec: MissionSpec, leg: LegResult, year: float) -> float:
     ``year``, against the signature sought there (the field at the mission's epoch): above ε, the
     stop F <= ε (eq 10) cannot fire at the destination itself at that time (a storm)."""
     with zone_warnings_silenced():
-        objective = Objective(spec.signature(*leg.destination), spec.signature(*leg.origin), spec.components,
-                              spec.measure)
+        objective = spec.leg_objective(leg.origin, leg.destination)
         now = spec.field(*leg.destination, -spec.depth_m, year)
-    return float(objective.aggregate(objective.components_error(now.vector(spec.components))))
+    return float(objective(now.vector(spec.components)))
 
 
 def stop_resolution(spec: MissionSpec, origin, destination, epsilon: float) -> list[tuple[str, float, float, float]]:

@@ -118,6 +118,11 @@ class MissionSpec:
         """Noise-free field signature of a planned point at the mission's epoch and depth."""
         return self.field(lat, lon, -self.depth_m, self.epoch)
 
+    def leg_objective(self, origin, destination) -> Objective:
+        """F of eq 8-9 for a leg from ``origin`` to ``destination`` ((lat, lon)): their signatures,
+        the mission's components and measure (`InputError` where a component does not change)."""
+        return Objective(self.signature(*destination), self.signature(*origin), self.components, self.measure)
+
     @property
     def cruise_move_km(self) -> float:
         """One move at cruise speed (the speed law's v0), km."""
