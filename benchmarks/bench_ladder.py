@@ -85,7 +85,7 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
            "track_weighting": "constant", "track_rewind": 0, "reprobe_unexplained": 1.0,  # the order the last
            "gradient_components": BROYDEN["gradient_components"], "gradient_weighting": "objective",  # rungs add
            "mirror_average": False, "track_source": "features", "refute_estimate": False,  # them
-           "rewarm_after_hold": False, "contradiction_deg": 180.0}
+           "rewarm_after_hold": False, "contradiction_deg": 180.0, "fallback_track": False}
     learned = {k: v for k, v in broyden.items() if k != "model"} | {"trust_gate": False, "warmup_steps": 0} | off
     return [
         ("as printed (eq 18-22 inputs, heading target, (D, I) secant θ', window prediction, eq 34 two-sided)",
@@ -120,7 +120,9 @@ def rungs(dirs: dict[str, str]) -> list[tuple[str, str, dict]]:
         "(in flight)",
         "+ θ' steers the first 5 records after a hold, as at a leg's start (in flight)",
         "+ θ' steers where the network heads more than 90° from the track's P̂, more than 25 km out "
-        "(in flight) = attention-dr"))]
+        "(in flight)",
+        "+ P̂ steers where the inputs leave the training range and the track refused Δ, not θ' (in flight) "
+        "= attention-dr"))]
 
 
 def _fly(job):

@@ -52,8 +52,8 @@ def run_command(
     for why in record["why"]:
         typer.echo(f"  why: {why}")
     if record["fallback_steps"]:
-        typer.echo(f"  {record['fallback_steps']} steps fell back to the calculated heading θ' "
-                   "(network inputs outside the training range)")
+        typer.echo(f"  {record['fallback_steps']} steps steered without the network (its inputs outside the training "
+                   "range): the calculated heading θ', or the destination estimate where θ' was an anomaly's")
     if record["contradicted_steps"]:
         typer.echo(f"  {record['contradicted_steps']} steps steered the calculated heading θ' where the network "
                    "headed against its own destination estimate")

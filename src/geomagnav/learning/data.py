@@ -204,6 +204,7 @@ class FeatureBuilder:
         self.innovation_gate = innovation_gate
         self.regular = True  # the last gradient was a main field's (`REGULAR_GRADIENT_NT_KM`)
         self.trusted = True  # ... and its Δ agreed with the destination track
+        self.p_km: tuple[float, float] | None = None  # the last reading's DR position (north, east), km
         self.reprobe_unexplained = reprobe_unexplained
         self.track_estimator = track_estimator
         self.unexplained_steps = 0  # regular, accepted steps in a row with ρ above reprobe_unexplained
@@ -226,6 +227,15 @@ class FeatureBuilder:
         """Whether the estimator probes again mid-leg (the destination track holds a P̂)."""
         return self.estimator is not None and self.estimator.probing and self.track.estimate is not None
 
+    @property
+    def to_estimate(self) -> tuple[float, float] | None:
+        """P̂ − p_k (north, east) km at the last reading, unclipped; None where the destination
+        track holds no P̂ (or there is no track)."""
+        if self.estimator is None or self.track.estimate is None or self.p_km is None:
+            return None
+        est = self.track.estimate
+        return float(est[0] - self.p_km[0]), float(est[1] - self.p_km[1])
+
     def _anchor(self, est, p) -> tuple[float, float]:
         return _capped_km((1000.0 * (est[0] - p[0]), 1000.0 * (est[1] - p[1])))
 
@@ -241,7 +251,7 @@ class FeatureBuilder:
     def _displacements(self, obs: Observation) -> dict[str, tuple[float, float]]:
         self.estimator.update(obs)
         self.reprobe_started = False
-        p = (obs.dr_north_m / 1000.0, obs.dr_east_m / 1000.0)
+        p = self.p_km = (obs.dr_north_m / 1000.0, obs.dr_east_m / 1000.0)
         if self.estimator.delta is None:
             if self.track.estimate is None:
                 return {"delta": (0.0, 0.0), "anchor": (0.0, 0.0), "grad": (0.0, 1.0)}

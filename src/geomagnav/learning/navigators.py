@@ -279,6 +279,12 @@ class LearnedParams(NavigatorParams):
                     "anomaly and follow the network. 180: never (eq 34 decides).")
     contradiction_km: float = Field(25.0, ge=0, description="See contradiction_deg: the least distance "
                                                             "from P̂, km, where the rule acts.")
+    fallback_track: bool = Field(
+        True, description="At a step whose inputs lie outside the training range (no prediction, θ' steers: "
+                          "the diagnostic fallback = 1) and whose Δ the destination track did not accept, "
+                          "steer towards the track's P̂ instead: θ' means nothing there (trust_gate), and P̂ is "
+                          "what the network would steer towards (only models with region-free inputs keep the "
+                          "track); false: θ' at every such step.")
     mirror_average: bool = Field(
         True, description="Average the network's prediction with that for the window's mirror image "
                           "across the anchor's line, mirrored back (`Predictor.__call__`), so that it "
@@ -425,10 +431,14 @@ class _Learned(Navigator):
             return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": math.nan})
         window = self._window() if self.use_network else None
         if window is not None and not self.predictor.in_range(window[0]):
-            # inputs outside the training range: no prediction, θ' steers (η = 1), counted
-            return Command(theta_c, diagnostics={"theta_calc": theta_c, "eta": 1.0, "fallback": 1.0})
+            # inputs outside the training range: no prediction, θ' steers (η = 1), counted; where the track
+            # refused Δ, θ' means nothing (`trust_gate`) and P̂, the network's own anchor, stands in for it
+            to_estimate = self.features.to_estimate
+            theta = (bearing_deg(*to_estimate) if self.params.fallback_track and to_estimate is not None
+                     and not self.features.trusted else theta_c)
+            return Command(theta, diagnostics={"theta_calc": theta_c, "eta": 1.0, "fallback": 1.0})
         theta_p, diag = self._predict(window)  # θ̄, eq 31
-        if self._contradicts(theta_p, observation):
+        if self._contradicts(theta_p):
             # the network heads against its own P̂: θ' steers, and eq 33 never sees the step
             return Command(theta_c, diagnostics={**diag, "theta_calc": theta_c, "theta_pred": theta_p, "eta": 1.0,
                                                  "contradicts": 1.0})
@@ -456,18 +466,15 @@ class _Learned(Navigator):
             theta = self.bend(theta, self.estimator.delta, eta >= 1.0, observation.last_distance_m, diag)
         return Command(theta, diagnostics=diag)
 
-    def _contradicts(self, theta_p: float, observation: Observation) -> bool:
+    def _contradicts(self, theta_p: float) -> bool:
         """Whether the network's heading ``theta_p`` contradicts the destination track's P̂ at a
         trusted step (`LearnedParams.contradiction_deg`)."""
-        if not self.checks_contradiction:
+        to_estimate = self.features.to_estimate
+        if not self.checks_contradiction or to_estimate is None or not self.features.trusted:
             return False
-        p, est = self.params, self.features.track.estimate
-        if est is None or not self.features.trusted:
+        if math.hypot(*to_estimate) <= self.params.contradiction_km:
             return False
-        north, east = est[0] - observation.dr_north_m / 1000.0, est[1] - observation.dr_east_m / 1000.0
-        if math.hypot(north, east) <= p.contradiction_km:
-            return False
-        return abs(wrap180(theta_p - bearing_deg(north, east))) > p.contradiction_deg
+        return abs(wrap180(theta_p - bearing_deg(*to_estimate))) > self.params.contradiction_deg
 
 
 def bend_heading(delta_ne, leg_deg: float, via_km: float, angle_deg: float, side: float) -> float:

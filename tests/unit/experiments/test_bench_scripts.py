@@ -73,20 +73,20 @@ def test_ladder_rungs_fly_each_network_with_a_gate_fitted_on_the_heading_it_stee
     bench = _load(repo, "bench_ladder")
     dirs = {name: f"/models/{name}" for name in ("inputs", "no-headings", "world", "anomaly", "broyden")}
     rungs = bench.rungs(dirs)
-    assert [r[1] for r in rungs] == ["attention-dr-paper"] * 4 + ["attention-dr"] * 20
+    assert [r[1] for r in rungs] == ["attention-dr-paper"] * 4 + ["attention-dr"] * 21
     assert [r[2].get("model") for r in rungs[:4]] == [str(default_model_dir())] * 3 + ["/models/broyden"]
     assert [r[2].get("model") for r in rungs[4:]] == [f"/models/{n}" for n in ("inputs", "no-headings", "world")] + [
-        "/models/anomaly"] * 2 + [None] * 15  # the retrained rungs' surveys flew Algorithm 1's probes
+        "/models/anomaly"] * 2 + [None] * 16  # the retrained rungs' surveys flew Algorithm 1's probes
     assert rungs[3][2]["gradient_update"] == "broyden" and rungs[-1][2] == {}
-    assert all(r[2]["warmup_steps"] == 0 for r in rungs[4:-14])  # the warm-up is one rung's one change
+    assert all(r[2]["warmup_steps"] == 0 for r in rungs[4:-15])  # the warm-up is one rung's one change
     in_flight = {"restore_across": "off", "hold_until_regular": False, "track_innovation_gate": False,
                  "track_weighting": "constant", "track_rewind": 0, "reprobe_unexplained": 1.0,
                  "gradient_components": ["Bx", "By", "Bz", "D", "I"], "gradient_weighting": "objective",
                  "mirror_average": False, "track_source": "features", "refute_estimate": False,
-                 "rewarm_after_hold": False, "contradiction_deg": 180.0}
-    for i, rung in enumerate(rungs[-14:]):  # the in-flight rules, one a rung, in the order the ladder adds them
+                 "rewarm_after_hold": False, "contradiction_deg": 180.0, "fallback_track": False}
+    for i, rung in enumerate(rungs[-15:]):  # the in-flight rules, one a rung, in the order the ladder adds them
         assert rung[2] == dict(list(in_flight.items())[i:])
-    assert all(in_flight.items() <= r[2].items() for r in rungs[4:-13])
+    assert all(in_flight.items() <= r[2].items() for r in rungs[4:-14])
     for _, method, params in rungs:  # every rung is a valid [methods.<method>] table
         (PaperParams if method == "attention-dr-paper" else LearnedParams)(**params)
 

@@ -370,3 +370,35 @@ def test_theta_prime_steers_where_the_network_contradicts_the_destination_track(
     off = _run("attention-dr", contradiction_deg=180.0).trajectory
     assert "diag_contradicts" not in off
     assert off["diag_eta"][k[-1]] < 0.5  # eq 34 reads the disagreement as an anomaly and follows the network
+
+
+def test_a_fallback_step_whose_delta_the_track_refused_steers_towards_the_destination_estimate(tmp_path, monkeypatch):
+    from importlib.resources import files
+
+    from geomagnav.core.angles import bearing_deg
+    from geomagnav.learning.navigators import AttentionDR
+
+    text = (files("geomagnav") / "scenarios" / "paper-clean.toml").read_text()
+    path = tmp_path / "mid-dipole.toml"  # a strong seamount mid-route: its gradient leaves the training range
+    path.write_text(text + '\n[[anomaly]]\ntype = "dipole"\nlat = 21.7\nlon = 134.45\nseafloor_depth_m = 1600.0\n'
+                           'burial_depth_m = 1000.0\nmoment = 1.5e13\n')
+    fused, seen = AttentionDR._fused, {}
+
+    def spy(self, observation):
+        command = fused(self, observation)
+        seen[observation.k] = (self.features.trusted, self.features.to_estimate)
+        return command
+
+    monkeypatch.setattr(AttentionDR, "_fused", spy)
+    r = _run("attention-dr", path)
+    t = r.trajectory
+    k = np.flatnonzero(np.nan_to_num(t["diag_fallback"]) == 1.0)
+    refused = [j for j in k if not seen[j][0] and seen[j][1] is not None]
+    assert r.reached and r.summary()["fallback_steps"] == k.size and len(refused) >= 10
+    np.testing.assert_allclose(t["heading_cmd"][refused], [bearing_deg(*seen[j][1]) for j in refused])
+    accepted = [j for j in k if j not in refused]
+    np.testing.assert_array_equal(t["heading_cmd"][accepted], t["diag_theta_calc"][accepted])
+    off = _run("attention-dr", path, fallback_track=False)  # θ' at every fallback step: the dipole's gradient
+    k_off = np.flatnonzero(np.nan_to_num(off.trajectory["diag_fallback"]) == 1.0)
+    np.testing.assert_array_equal(off.trajectory["heading_cmd"][k_off], off.trajectory["diag_theta_calc"][k_off])
+    assert not off.reached
