@@ -150,9 +150,9 @@ class LegResult:
     ``end_reason`` is one of `END_REASONS`; ``straight_km`` the UTM length of the planned
     leg, ``fallback_steps`` the sum of the navigator's per-move ``fallback`` diagnostic (1 on
     each move it steered without its network, whose inputs left the training range; 0 when it
-    never reports one), and
-    ``contradicted_steps`` that of its ``contradicts`` diagnostic (1 on each move where its
-    network headed against its own destination estimate and its classical heading steered).
+    never reports one), and ``contradicted_steps`` that of its ``contradicts`` diagnostic (1 on
+    each move where its network headed against its own destination estimate and its classical
+    heading steered).
     """
 
     index: int
