@@ -10,6 +10,7 @@ import pytest
 
 from geomagnav.core.errors import ConfigError
 from geomagnav.experiments.run import result_record, run_scenario
+from geomagnav.learning.domain import DomainWarning
 from geomagnav.sim import ARRIVAL_MOVES, StopSetWarning
 from geomagnav.sim.scenario import load_scenario
 
@@ -32,7 +33,8 @@ def test_arrived_is_the_truth_within_two_cruise_moves():
 
 
 def test_reached_is_not_arrived_when_the_stopping_set_is_wide():
-    sc, result, seed = run_scenario("paper-multi", "attention-dr")
+    with pytest.warns(DomainWarning, match="leg 3 is 145 km long"):  # shorter than the trained legs: said
+        sc, result, seed = run_scenario("paper-multi", "attention-dr")
     legs = result_record(sc, "attention-dr", seed, result)["legs"]
     assert any(leg["reached"] and not leg["arrived"] for leg in legs)  # F <= ε far from the point
 
