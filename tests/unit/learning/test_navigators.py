@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from geomagnav.core.angles import wrap180
+from geomagnav.core.angles import bearing_deg, wrap180
 from geomagnav.core.errors import ConfigError, ModelFileError
 from geomagnav.core.registry import available_navigators, get_navigator
 from geomagnav.field.elements import ELEMENT_NAMES, FieldElements
@@ -375,7 +375,6 @@ def test_theta_prime_steers_where_the_network_contradicts_the_destination_track(
 def test_a_fallback_step_whose_delta_the_track_refused_steers_towards_the_destination_estimate(tmp_path, monkeypatch):
     from importlib.resources import files
 
-    from geomagnav.core.angles import bearing_deg
     from geomagnav.learning.navigators import AttentionDR
 
     text = (files("geomagnav") / "scenarios" / "paper-clean.toml").read_text()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 
+from geomagnav.learning.navigators import LearnedParams
 from geomagnav.learning.training import train
 
 
@@ -40,8 +41,6 @@ def test_training_reports_split_and_calibration(tiny_config, tiny_result):
     assert r.history[1]["lr"] == tiny_config.learning_rate  # drop period 10 epochs not reached
     em = r.meta.error_model
     assert em.n > 0 and math.isfinite(em.mu) and em.sigma2 > 0
-    from geomagnav.learning.navigators import LearnedParams
-
     for fit in (em, r.meta.hold_error_model):  # what the calibration flights flew: the defaults, η = 1
         assert set(fit.navigator_params) == set(LearnedParams.model_fields)
         assert fit.navigator_params["fixed_eta"] == 1.0 and fit.navigator_params["probes"] is None

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from importlib import resources
 
+import numpy as np
 import pytest
 
 from geomagnav.sim import LegResult, Magnetometer
-from geomagnav.sim.diagnosis import (StopResolutionWarning, horizontal_gradient, leg_diagnosis, reason_of, stop_notes,
-                                     stop_resolution)
+from geomagnav.sim.diagnosis import (StopResolutionWarning, destination_drift, horizontal_gradient, leg_diagnosis,
+                                     reason_of, stop_notes, stop_resolution)
+from geomagnav.sim.scenario import load_scenario
 
 
 def _leg(**kw) -> LegResult:
@@ -62,7 +65,6 @@ def test_a_failure_the_field_does_not_explain_says_how_the_leg_ended(small_missi
 
 def test_a_run_record_says_why_each_leg_failed():
     from geomagnav.experiments.run import result_record, run_scenario
-    from geomagnav.sim.scenario import load_scenario
 
     def record(overrides):
         sc, result, seed = run_scenario(load_scenario("paper-clean", overrides), "gradient-2d", 0)
@@ -119,13 +121,6 @@ def test_the_stop_resolution_is_each_components_tolerance_against_its_noise(smal
 
 
 def test_a_storm_is_named_by_the_signature_it_moves_not_as_an_anomaly_on_the_way(tmp_path):
-    import numpy as np
-
-    from geomagnav.sim.diagnosis import destination_drift
-    from geomagnav.sim.scenario import load_scenario
-
-    from importlib import resources
-
     src = (resources.files("geomagnav") / "scenarios" / "paper-clean.toml").read_text()
     storm = "\n[[anomaly]]\ntype = \"external\"\namplitude = [-300.0, 20.0, 40.0]\nonset_hours = 1.0\n"
     path = tmp_path / "storm.toml"
